@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import Any
 
 import control
@@ -57,6 +58,10 @@ OBJECTIVES = ("rms_accel", "absorbed_power", "wk_rms")
 _TAYLOR_TOLERANCE = 1e-10
 #: Largest ``rho * h`` for one Taylor substep (larger steps are split).
 _TAYLOR_MAX_RHO_H = 0.5
+#: Largest Taylor order of one segment of :meth:`RideModel.casadi_sample` (else the sample is split).
+_SAMPLE_MAX_ORDER = 14
+#: Degree of the road polynomial per segment of :meth:`RideModel.casadi_sample`.
+_SAMPLE_ROAD_DEGREE = 3
 
 
 def _rows(labels: list[str], names: list[str], what: str) -> list[int]:
@@ -95,7 +100,8 @@ class RideModel:
     C_vz : ndarray, shape (n_corners, n_z)
         ``v_def`` rows.
     H0, J, J_u : ndarray
-        ``H(c) = H0 + J_u diag(c) C_vz``; shape (1, n_z), (1, n_r), (1, n_corners).
+        ``H(c) = H0 + J_u diag(c) C_vz``; shape (n_y, n_z), (n_y, n_r), (n_y, n_corners): one row
+        per weighted output (:meth:`build`), the filtered body acceleration first.
     C_def : ndarray, shape (n_corners, n_z)
         Suspension deflection ``x_def`` rows [m].
     C_tire, D_tire : ndarray, shapes (n_corners, n_z), (n_corners, n_r)
@@ -120,9 +126,29 @@ class RideModel:
     static_loads: np.ndarray
 
     @classmethod
-    def build(cls, plant: Any, objective: str = "rms_accel") -> RideModel:
-        """The model of ``plant`` (plant protocol) with the filter of ``objective``."""
+    def build(cls, plant: Any, objective: str = "rms_accel",
+              weights: Mapping[str, float] | None = None) -> RideModel:
+        """The model of ``plant`` (plant protocol) with the filter of ``objective``.
+
+        Parameters
+        ----------
+        plant : plant protocol object
+        objective : str
+            One of :data:`OBJECTIVES`; its filter acts on ``plant.body_acceleration_output``.
+        weights : Mapping[str, float], optional
+            Performance output rows: plant output name -> weight. The body
+            acceleration output's row is the filtered one; any other output (e.g.
+            ``a_pitch``, ``a_roll`` of a vehicle) is a further row, weighted and
+            unfiltered. Default: the filtered body acceleration alone, weight 1.
+        """
         filt = objective_filter(objective)
+        body = plant.body_acceleration_output
+        weights = {body: 1.0} if weights is None else dict(weights)
+        if body not in weights:
+            raise ValueError(f"weights must include the body acceleration output {body!r}, got {sorted(weights)}")
+        for name, value in weights.items():
+            if not (math.isfinite(float(value)) and float(value) > 0):
+                raise ValueError(f"weights[{name!r}] must be a finite number > 0, got {value!r}")
         model = plant.linear_model(0.0)
         inputs, outputs = list(model.input_labels), list(model.output_labels)
         road = _rows(inputs, list(plant.road_inputs), "plant input")
@@ -155,9 +181,15 @@ class RideModel:
         G_u = np.vstack([B_u, Bf @ D_au])
         pad = np.zeros((n_c, n_f))
         C_vz = np.hstack([C[rows_v], pad])
-        H0 = np.hstack([Df @ C_a, Cf])
+        H0, J, J_u = np.hstack([Df @ C_a, Cf]), Df @ D_ar, Df @ D_au
+        others = [name for name in weights if name != body]
+        rows_o = _rows(outputs, others, "plant output")
+        w = np.array([float(weights[name]) for name in others])[:, None]
+        H0 = np.vstack([float(weights[body]) * H0, w * np.hstack([C[rows_o], np.zeros((len(others), n_f))])])
+        J = np.vstack([float(weights[body]) * J, w * D_r[rows_o]])
+        J_u = np.vstack([float(weights[body]) * J_u, w * D_u[rows_o]])
         return cls(objective=objective, n_x=n_x, n_f=n_f, n_corners=n_c, F0=F0, G=G, G_u=G_u, C_vz=C_vz,
-                   H0=H0, J=Df @ D_ar, J_u=Df @ D_au, C_def=np.hstack([C[rows_d], pad]),
+                   H0=H0, J=J, J_u=J_u, C_def=np.hstack([C[rows_d], pad]),
                    C_tire=np.hstack([C[rows_t], pad]), D_tire=D_r[rows_t],
                    static_loads=np.asarray(plant.static_tire_loads, float).reshape(n_c))
 
@@ -259,6 +291,137 @@ class RideModel:
         names = ["z", "c", "R"] + (["u"] if u is not None else [])
         return ca.Function("ride_step", inputs, [state, cost_weight * h * cost], names, ["z_next", "cost"],
                            dict(options or {}))
+
+
+    # -- the symbolic sample: one Taylor series per segment (the bound's NLP) --------------------
+    def sample_plan(self, m: int, h: float, c_max: float) -> tuple[int, int]:
+        """(segments per sample, Taylor order) of :meth:`casadi_sample`.
+
+        The fewest segments (a divisor of ``m``, so segments end on harness steps)
+        whose Taylor series of order at most :data:`_SAMPLE_MAX_ORDER` meets
+        :data:`_TAYLOR_TOLERANCE` (with the factor 2 margin of :meth:`taylor_plan`).
+        """
+        rho = self.spectral_radius([np.zeros(self.n_corners), np.full(self.n_corners, c_max)])
+        for segments in (d for d in range(1, m + 1) if m % d == 0):
+            x = 2.0 * rho * h * (m // segments)
+            order = 2
+            while x ** (order + 1) / math.factorial(order + 1) > _TAYLOR_TOLERANCE and order < 40:
+                order += 1
+            if order <= _SAMPLE_MAX_ORDER or segments == m:
+                if segments > 1 and segments < m:  # split anyway: one segment per harness step, so that
+                    return self.sample_plan_per_step(rho, h, m)  # the road is the harness's linear one
+                return segments, order
+        raise AssertionError("unreachable")  # segments == m returns
+
+    @staticmethod
+    def sample_plan_per_step(rho: float, h: float, m: int) -> tuple[int, int]:
+        """(m, order) of one Taylor segment per harness step ``h`` (spectral radius ``rho``)."""
+        x, order = 2.0 * rho * h, 2
+        while x ** (order + 1) / math.factorial(order + 1) > _TAYLOR_TOLERANCE and order < 40:
+            order += 1
+        return m, order
+
+    def road_coefficients(self, road: np.ndarray, m: int, h: float, segments: int) -> np.ndarray:
+        """Road of every segment as Taylor coefficients, the input ``P`` of :meth:`casadi_sample`.
+
+        Parameters
+        ----------
+        road : ndarray, shape (N m + 1, n_r)
+            The road at every harness step [m] (as the harness samples it).
+        m, h, segments
+            Harness steps per sample, harness step [s], segments per sample.
+
+        Returns
+        -------
+        ndarray, shape (n_r, N * segments * (n_poly + 1))
+            Per segment, the derivatives ``r, r', r'', ...`` at its start of the
+            least-squares polynomial of degree ``n_poly = min(3, m / segments)``
+            through the segment's road samples (the harness's linear
+            interpolation itself when a segment is one step).
+        """
+        g = m // segments
+        n_poly = min(_SAMPLE_ROAD_DEGREE, g)
+        road = np.asarray(road, float)
+        n_seg = (road.shape[0] - 1) // g
+        tau = np.arange(g + 1) / g  # segment time / segment length
+        V = tau[:, None] ** np.arange(n_poly + 1)[None, :]
+        fit = np.linalg.pinv(V)  # (n_poly + 1, g + 1)
+        index = np.arange(n_seg)[:, None] * g + np.arange(g + 1)[None, :]
+        coefficients = np.einsum("pj,sjr->srp", fit, road[index])  # (n_seg, n_r, n_poly + 1)
+        length = g * h
+        coefficients = coefficients * np.array([math.factorial(i) / length ** i for i in range(n_poly + 1)])
+        return coefficients.transpose(1, 0, 2).reshape(road.shape[1], n_seg * (n_poly + 1))
+
+    def casadi_sample(self, m: int, h: float, c_max: float, *, cost_weight: float = 1.0,
+                      output_weights: bool = False) -> Any:
+        """CasADi SX ``Function`` of one controller sample, cheap enough to differentiate twice.
+
+        One Taylor series per segment (:meth:`sample_plan`; one segment for the
+        paper's plants at 1 kHz) with the road a polynomial per segment
+        (:meth:`road_coefficients`), instead of :meth:`casadi_step`'s series per
+        harness step. The cost is the harness's left-rectangle sum over the
+        sample's ``m`` steps, written as the exact integral of ``|y|^2`` over the
+        sample (``y`` is a polynomial in time within a segment) plus the
+        Euler-Maclaurin corrections ``-h/2 [f] + h^2/12 [f']`` (``f = |y|^2``,
+        ``[.]`` its change over the sample); the remainder is of order
+        ``h^4`` times the third derivative of ``f``, per sample.
+
+        Inputs ``z`` (n_z,), ``c`` (n_corners,), ``P`` (n_r, segments (n_poly + 1)) and, with
+        ``output_weights``, ``wy`` (n_y,): weights of the rows of ``y`` given at run time (so that
+        one compiled function serves every weighting).
+        Outputs ``z_next`` (n_z,) and ``cost = cost_weight * sum_{j<m} h |y_j|^2``.
+        """
+        import casadi as ca
+
+        segments, order = self.sample_plan(m, h, c_max)
+        g = m // segments
+        n_poly = min(_SAMPLE_ROAD_DEGREE, g)
+        length = g * h
+        x = 2.0 * self.spectral_radius([np.zeros(self.n_corners), np.full(self.n_corners, c_max)]) * length
+        z = ca.SX.sym("z", self.n_z)
+        c = ca.SX.sym("c", self.n_corners)
+        P = ca.SX.sym("P", self.n_r, segments * (n_poly + 1))
+        wy = ca.SX.sym("wy", self.H0.shape[0]) if output_weights else None
+        F0, G, G_u, C_v = (ca.DM(a) for a in (self.F0, self.G, self.G_u, self.C_vz))
+        H0, J, J_u = ca.DM(self.H0), ca.DM(self.J), ca.DM(self.J_u)
+        powers = [length ** i / math.factorial(i) for i in range(order + 1)]
+
+        def flow(state):  # F(c) state
+            return ca.mtimes(F0, state) + ca.mtimes(G_u, c * ca.mtimes(C_v, state))
+
+        def output(state):  # H(c) state
+            return ca.mtimes(H0, state) + ca.mtimes(J_u, c * ca.mtimes(C_v, state))
+
+        integral = 0
+        state = z
+        ends = []
+        for s in range(segments):
+            road = P[:, s * (n_poly + 1):(s + 1) * (n_poly + 1)]
+            d = [state]  # Taylor coefficients: d_i = z^(i)(0)
+            for i in range(1, order + 1):
+                d.append(flow(d[-1]) + (ca.mtimes(G, road[:, i - 1]) if i - 1 <= n_poly else 0))
+            e = [output(d[i]) + (ca.mtimes(J, road[:, i]) if i <= n_poly else 0) for i in range(order + 1)]
+            if wy is not None:
+                e = [wy * e_i for e_i in e]
+            for i in range(order + 1):  # exact integral of |sum_i tau^i / i! e_i|^2 over the segment,
+                for j in range(i, order + 1):  # without the pairs below the Taylor tolerance (|e_i| ~ x^i)
+                    if x ** (i + j) / (math.factorial(i) * math.factorial(j)) < _TAYLOR_TOLERANCE:
+                        continue
+                    weight = length ** (i + j + 1) / (math.factorial(i) * math.factorial(j) * (i + j + 1))
+                    integral = integral + (1 if i == j else 2) * weight * ca.dot(e[i], e[j])
+            if s == 0:
+                ends.append((e[0], e[1]))
+            state = sum(powers[i] * d[i] for i in range(order + 1))
+            if s == segments - 1:
+                y_end = sum(powers[i] * e[i] for i in range(order + 1))
+                dy_end = sum(powers[i - 1] * e[i] for i in range(1, order + 1))
+                ends.append((y_end, dy_end))
+        (y0, dy0), (y1, dy1) = ends
+        f0, f1 = ca.sumsqr(y0), ca.sumsqr(y1)
+        df0, df1 = 2 * ca.dot(y0, dy0), 2 * ca.dot(y1, dy1)
+        cost = integral - 0.5 * h * (f1 - f0) + h * h / 12.0 * (df1 - df0)
+        inputs, names = [z, c, P] + ([wy] if wy is not None else []), ["z", "c", "P"] + (["wy"] if wy is not None else [])
+        return ca.Function("ride_sample", inputs, [state, cost_weight * cost], names, ["z_next", "cost"])
 
 
 def exact_sample_map(model: RideModel, c: np.ndarray, h: float, m: int, road: np.ndarray,

@@ -40,14 +40,14 @@ def _case(label: str, problem: Any, target: float) -> bool:
     result = compute_bound(problem, active=False)
     wall, cpu = time.perf_counter() - wall, _cpu_seconds() - cpu
     s = result.semiactive
-    best = min((run.metrics[problem.objective], name) for name, run in result.causal.items())
+    best = min((run.metrics[problem.metric], name) for name, run in result.causal.items())
     passed = cpu <= target
     print(f"{label}: {problem.n_samples} samples x {problem.plant.n_corners} corners, "
           f"{problem.model.n_z} states")
     print(f"  IPOPT {s.status}: {s.iterations} iterations, solve {s.seconds:.1f} s wall "
           f"(from {s.warm_start})")
     print(f"  total {wall:.1f} s wall, {cpu:.1f} s CPU (target {target:.0f} s CPU): {'PASS' if passed else 'FAIL'}")
-    print(f"  {problem.objective}: passive {result.passive.metrics[problem.objective]:.4g}, best causal "
+    print(f"  {problem.metric}: passive {result.passive.metrics[problem.metric]:.4g}, best causal "
           f"{best[1]} {best[0]:.4g}, optimum {result.optimum:.4g} (ratio {result.optimum / best[0]:.3f}); "
           f"replay {100 * result.replay.relative_difference:+.4f} %")
     return passed and result.replay_ok

@@ -89,7 +89,7 @@ class BoundResult:
 
     @property
     def metric(self) -> str:
-        return self.problem.objective
+        return self.problem.metric
 
     def fraction(self, value: float) -> float:
         """Fraction of the achievable improvement: ``(passive - value) / (passive - optimum)``."""
@@ -106,7 +106,8 @@ class BoundResult:
         s = self.semiactive
         document = {
             "vehicle": getattr(self.problem.plant, "name", "plant"), "road": getattr(self.problem.road, "name", "road"),
-            "objective": self.metric, "travel_limit": self.travel_limit,
+            "objective": self.problem.objective, "metric": self.metric,
+            "terms": {name: float(w) for name, w in self.problem.term_weights.items()}, "travel_limit": self.travel_limit,
             "tire_load_limit": self.problem.tire_load_limit,
             "passive": self.passive.metrics[self.metric], "semiactive_optimum": self.optimum,
             "ocp_optimum": self.ocp_optimum, "replay_relative_difference": self.replay.relative_difference,
@@ -142,7 +143,7 @@ def _causal_run(problem: BoundProblem, label: str, controller: Any, travel_limit
     from experiments.metrics import ride_metrics
 
     result = simulate(problem.case(controller), engine=engine)[0]
-    metrics = ride_metrics(result)
+    metrics = problem.with_metric(ride_metrics(result))
     limit = metrics["max_travel"] if travel_limit is None else travel_limit
     run = CausalRun(label=label, metrics=metrics, within_limits=_within(problem, metrics, limit, result),
                     damping=np.asarray(result.damping)[::problem.steps_per_sample][:problem.n_samples])
@@ -189,7 +190,7 @@ def compute_bound(problem: BoundProblem, causal: Mapping[str, Any] | None = None
     for label, controller in laws.items():
         law_engine = getattr(controller, "engine", engine)
         runs[label], _ = _causal_run(problem, label, controller, travel_limit, law_engine)
-        say(f"  {label}: {problem.objective} {runs[label].metrics[problem.objective]:.6g}")
+        say(f"  {label}: {problem.metric} {runs[label].metrics[problem.metric]:.6g}")
     warm = {label: runs[label].damping for label in WARM_START_LAWS}
     found = solve_semiactive(problem, warm, travel_limit, ipopt_options=dict(ipopt_options or {}))
     say(f"  semi-active optimum: {problem.metric_of(found.rollout.mean_square):.6g} ({found.status}, "
@@ -197,8 +198,8 @@ def compute_bound(problem: BoundProblem, causal: Mapping[str, Any] | None = None
     retried: list[str] = []
     for _ in range(MAX_RETRIES):
         value = problem.metric_of(found.rollout.mean_square)
-        better = sorted((run.metrics[problem.objective], label) for label, run in runs.items()
-                        if run.within_limits and run.metrics[problem.objective] < value and label not in retried)
+        better = sorted((run.metrics[problem.metric], label) for label, run in runs.items()
+                        if run.within_limits and run.metrics[problem.metric] < value and label not in retried)
         if not better:
             break
         label = better[0][1]

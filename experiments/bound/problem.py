@@ -9,6 +9,7 @@ semi-active optimum and to the active lower bound.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -20,6 +21,13 @@ from plants.validation import require_positive
 
 #: Damping of the passive car whose travel is the default travel limit [N s/m] (the paper's passive damper).
 PASSIVE_DAMPING = 5000.0
+#: Name of the vehicles' bound metric: sqrt of the mean over heave, pitch and roll of (term / passive)^2
+#: (for ``absorbed_power`` the heave term is the absorbed power ratio itself); 1 for the passive car.
+RIDE_INDEX = "ride_index"
+#: Rotational outputs added to a vehicle's objective, in this order.
+ROTATION_OUTPUTS = ("a_pitch", "a_roll")
+#: The ride metric of each rotational term.
+TERM_METRICS = {"a_pitch": "rms_pitch_accel", "a_roll": "rms_roll_accel"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,6 +55,11 @@ class BoundProblem:
         Bound on ``|tire_force| / static load`` at every sample [-]; None: no limit.
     name : str
         Label.
+    rotations : bool
+        For a vehicle (a plant with ``a_pitch`` and ``a_roll`` outputs): also
+        minimize pitch and roll, weighted as the report weighs them (each term
+        divided by the passive car's value on this road, :attr:`term_weights`);
+        the bound's metric is then :data:`RIDE_INDEX`. Ignored for the quarter car.
     """
 
     plant: Any
@@ -59,6 +72,7 @@ class BoundProblem:
     travel_limit: float | None = None
     tire_load_limit: float | None = None
     name: str = "bound"
+    rotations: bool = True
     _cache: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
@@ -96,9 +110,74 @@ class BoundProblem:
         """Decision samples ``N`` (coefficients per corner)."""
         return int(round(self.duration / self.controller_dt))
 
+    @property
+    def terms(self) -> tuple[str, ...]:
+        """Plant outputs of the objective: the body acceleration (filtered), then pitch and roll."""
+        body = self.plant.body_acceleration_output
+        if not self.rotations:
+            return (body,)
+        outputs = set(self.plant.linear_model(0.0).output_labels)
+        return (body,) + tuple(name for name in ROTATION_OUTPUTS if name in outputs)
+
+    @property
+    def metric(self) -> str:
+        """Name of the bound's metric: ``objective`` (one term) or :data:`RIDE_INDEX`."""
+        return self.objective if len(self.terms) == 1 else RIDE_INDEX
+
+    @cached_property
+    def term_weights(self) -> dict[str, float]:
+        """Weight of each term (plant output -> weight of its row of ``y``).
+
+        One term: weight 1 (the objective is the metric's mean square). Several:
+        ``1 / sqrt(n * passive mean square)`` each, the passive car
+        (``PASSIVE_DAMPING``) simulated on this road, so that the objective is the
+        mean of the terms' mean squares relative to passive -- the report shows
+        heave, pitch and roll each as a ratio to passive -- and passive scores 1.
+        """
+        terms = self.terms
+        if len(terms) == 1:
+            return {terms[0]: 1.0}
+        import controllers
+        from experiments.harness import simulate
+        from experiments.metrics import ride_metrics
+
+        passive = ride_metrics(simulate(self.case(controllers.build("passive", {"c": PASSIVE_DAMPING}, self.plant,
+                                                                       self.damper)))[0])
+        return {name: 1.0 / math.sqrt(len(terms) * self._term_mean_square(passive, name)) for name in terms}
+
+    def _term_mean_square(self, metrics: Mapping[str, float], name: str) -> float:
+        if name == self.plant.body_acceleration_output:
+            return self.mean_square_of_metric(self.objective, metrics[self.objective])
+        return metrics[TERM_METRICS[name]] ** 2
+
+    @staticmethod
+    def mean_square_of_metric(objective: str, value: float) -> float:
+        return value if objective == "absorbed_power" else value * value
+
+    def with_metric(self, metrics: Mapping[str, float]) -> dict[str, float]:
+        """``metrics`` (of :func:`experiments.metrics.ride_metrics`) with :attr:`metric` added if it is the index."""
+        out = dict(metrics)
+        if self.metric == RIDE_INDEX:
+            weights = self.term_weights
+            out[RIDE_INDEX] = math.sqrt(sum(weights[name] ** 2 * self._term_mean_square(metrics, name)
+                                            for name in self.terms))
+        return out
+
     @cached_property
     def model(self) -> RideModel:
-        return RideModel.build(self.plant, self.objective)
+        """The plant and filter with the weighted rows of :attr:`term_weights`."""
+        return RideModel.build(self.plant, self.objective, self.term_weights)
+
+    @cached_property
+    def unit_model(self) -> RideModel:
+        """The same rows, unweighted (the compiled sample functions take the weights as an input)."""
+        return RideModel.build(self.plant, self.objective, {name: 1.0 for name in self.terms})
+
+    @property
+    def output_weights(self) -> np.ndarray:
+        """Row weights of :attr:`unit_model`'s performance output, shape (n_y,)."""
+        weights = self.term_weights
+        return np.array([weights[name] for name in self.terms])
 
     def case(self, controller: Any) -> Any:
         """A harness case of this problem with ``controller``."""
@@ -124,12 +203,14 @@ class BoundProblem:
         return road[index].transpose(2, 0, 1).reshape(road.shape[1], N * (m + 1))
 
     def metric_of(self, mean_square: float) -> float:
-        """The ride metric (experiments.metrics name ``objective``) of a mean-square objective."""
-        return mean_square if self.objective == "absorbed_power" else math.sqrt(max(mean_square, 0.0))
+        """The bound's metric (:attr:`metric`) of a mean-square objective."""
+        if self.metric == "absorbed_power":
+            return mean_square
+        return math.sqrt(max(mean_square, 0.0))
 
     def mean_square_of(self, metric: float) -> float:
         """Inverse of :meth:`metric_of`."""
-        return metric if self.objective == "absorbed_power" else metric * metric
+        return metric if self.metric == "absorbed_power" else metric * metric
 
 
 def resolved_travel_limit(problem: BoundProblem, passive_travel: float) -> float:

@@ -67,7 +67,7 @@ def replay(problem: Any, c: np.ndarray, predicted_metric: float) -> Replay:
     from experiments.metrics import ride_metrics
 
     result = simulate(problem.case(Schedule(problem.plant, problem.damper, c)), engine="numpy")[0]
-    metrics = ride_metrics(result)
-    metric = float(metrics[problem.objective])
+    metrics = problem.with_metric(ride_metrics(result))
+    metric = float(metrics[problem.metric])
     return Replay(result=result, metrics=metrics, metric=metric,
                   relative_difference=metric / predicted_metric - 1.0 if predicted_metric else float("inf"))

@@ -3,11 +3,16 @@
 Decision variables: the damper coefficient ``c_k`` of every corner at every
 controller sample (box ``[c_min, c_max]``, so the semi-active constraint is a
 bound, and the force ``c v_def`` is smooth), and the state ``z_k`` (plant and
-comfort filter) at every sample, tied by one exact step per sample
-(:meth:`controllers.ride_ocp.RideModel.casadi_step`): the KKT matrix is sparse
-and banded after MUMPS's ordering. Variables are scaled (states by their
-range on the warm-start trajectory, coefficients in kN s/m), the objective by
-the warm start's value, and IPOPT uses CasADi's exact Hessian.
+comfort filter) at every sample, tied by one step per sample
+(:meth:`controllers.ride_ocp.RideModel.casadi_sample`: a Taylor series of the
+held system over the sample, the harness's cost sum written exactly): the KKT
+matrix is sparse and banded after MUMPS's ordering. Variables are scaled
+(states by their range on the warm-start trajectory, coefficients in kN s/m),
+the objective by the warm start's value. IPOPT uses the exact Hessian,
+assembled from one compiled per-sample Hessian ``map``-ped over the horizon
+(:mod:`experiments.bound.sample_functions`): the derivatives of the whole
+horizon are never generated, so a 12-corner vehicle costs one compile of a
+small function.
 
 The problem is nonconvex (bilinear ``c v_def``): IPOPT returns a local
 optimum, an *achievable* value (replayed through the harness to prove it),
@@ -24,18 +29,14 @@ from typing import Any
 import numpy as np
 
 from experiments.bound.problem import BoundProblem
+from experiments.bound.sample_functions import C_SCALE
 
-#: Coefficient scale [N s/m per unit] of the decision variable (kN s/m).
-C_SCALE = 1e3
 #: Relative violation of a limit by the re-simulated optimum that counts as not meeting it.
 LIMIT_RTOL = 1e-5
 #: IPOPT statuses that mean the limits cannot be met.
 INFEASIBLE_STATUSES = ("Infeasible_Problem_Detected",)
-#: Smallest problem (controller samples) whose sample map is compiled to C.
+#: Smallest problem (controller samples) whose sample functions are compiled to C (the compile is cached).
 JIT_MIN_SAMPLES = 1500
-#: Largest number of corners whose step is compiled: the C code of the 6-axle step's Hessian is 38 MB and
-#: gcc needs far longer than the solve would take interpreted.
-JIT_MAX_CORNERS = 2
 #: Default IPOPT options (overridable through ``ipopt_options``).
 DEFAULT_IPOPT = {"tol": 1e-8, "acceptable_tol": 1e-6, "max_iter": 500, "mu_strategy": "adaptive",
                  "print_level": 0, "sb": "yes", "linear_solver": "mumps"}
@@ -103,41 +104,37 @@ class SemiActiveOptimum:
 
 
 class _Stepper:
-    """The sample map of a problem, compiled once: roll-outs and the NLP share it."""
+    """The per-sample functions of a problem, compiled once: roll-outs and the NLP share them."""
 
     def __init__(self, problem: BoundProblem) -> None:
+        from experiments.bound.sample_functions import build_sample_functions
+
         self.problem = problem
         model = problem.model
-        jit = _jit_options(problem)
-        if jit:  # the NLP's derivatives call the step's derivative functions: compile those (small)
-            import shutil
-            import tempfile
-            import weakref
-
-            # CasADi writes the C sources and objects there, not into the user's working folder
-            folder = tempfile.mkdtemp(prefix="semiactive_jit_")
-            weakref.finalize(self, shutil.rmtree, folder, True)
-            jit["jit_options"]["directory"] = folder
-            jit = {**jit, "der_options": dict(jit)}
-        self.step = model.casadi_step(problem.steps_per_sample, problem.dt, float(problem.damper.c_max),
-                                      cost_weight=1.0 / problem.duration, options=jit)
-        self.mapped = self.step.map(problem.n_samples)
-        self.blocks = problem.road_blocks()
+        m, h = problem.steps_per_sample, problem.dt
+        self.functions = build_sample_functions(problem.unit_model, m, h, float(problem.damper.c_max),
+                                                compile=problem.n_samples >= JIT_MIN_SAMPLES)
+        segments, _ = model.sample_plan(m, h, float(problem.damper.c_max))
+        coefficients = model.road_coefficients(problem.road_samples, m, h, segments)
+        self.P = coefficients  # (n_r, N n_p)
         road = problem.road_samples[::problem.steps_per_sample]  # road at the sample instants, (N + 1, n_r)
         self.sample_road = road
+        self.wy = problem.output_weights
 
     def rollout(self, c: np.ndarray) -> Rollout:
         problem, model = self.problem, self.problem.model
-        N, m = problem.n_samples, problem.steps_per_sample
+        N, n_p = problem.n_samples, self.functions.n_p
         c = np.clip(np.asarray(c, float).reshape(N, model.n_corners), problem.damper.c_min, problem.damper.c_max)
         z = np.zeros((N + 1, model.n_z))
+        ones = np.ones(model.n_z)
         total = 0.0
-        # One sample at a time (the map cannot roll out: z_k feeds z_{k+1}).
+        # One sample at a time (z_k feeds z_{k+1}); the scaled functions with unit state scales.
         for k in range(N):
-            block = self.blocks[:, k * (m + 1):(k + 1) * (m + 1)]
-            z_next, cost = self.step(z[k], c[k], block)
+            z_next, cost = self.functions.eval(z[k], c[k] / C_SCALE, self.P[:, k * n_p:(k + 1) * n_p], ones,
+                                                  self.wy)
             z[k + 1] = np.asarray(z_next).ravel()
             total += float(cost)
+        total /= problem.duration
         travel = np.abs(z[1:] @ model.C_def.T)
         tire = np.abs(z[1:] @ model.C_tire.T + self.sample_road[1:] @ model.D_tire.T) / model.static_loads
         return Rollout(c=c, z=z, mean_square=total, max_travel=float(travel.max()),
@@ -202,44 +199,62 @@ def solve_semiactive(problem: BoundProblem, warm_starts: dict[str, np.ndarray], 
     return _solve_from(problem, s, label, rollouts[label], travel_limit, ipopt_options)
 
 
+def _linear_rows(problem: BoundProblem, s: _Stepper, scale_z: np.ndarray,
+                 travel_limit: float) -> tuple[Any, np.ndarray, np.ndarray]:
+    """Travel (and tyre-load) rows in the NLP's variable layout with their bounds ``(A, lower, upper)``."""
+    import scipy.sparse as sp
+
+    model = problem.model
+    N, n_z, n_c = problem.n_samples, model.n_z, model.n_corners
+    n_w = n_z + n_c
+    offsets = np.append(np.arange(1, N) * n_w, N * n_w)  # where zs_1 ... zs_N are
+    blocks = [(model.C_def * scale_z / travel_limit, np.zeros((N, n_c)), 1.0)]
+    if problem.tire_load_limit is not None:
+        denominator = (model.static_loads * problem.tire_load_limit)[:, None]
+        road_term = (s.sample_road[1:] @ model.D_tire.T) / denominator.T  # (N, n_c)
+        blocks.append((model.C_tire * scale_z / denominator, road_term, 1.0))
+    matrices, lower, upper = [], [], []
+    for C, shift, bound in blocks:
+        rows = (np.arange(N)[:, None, None] * n_c + np.arange(n_c)[None, :, None]).repeat(n_z, axis=2)
+        cols = (offsets[:, None, None] + np.arange(n_z)[None, None, :]).repeat(n_c, axis=1)
+        values = np.broadcast_to(C[None, :, :], (N, n_c, n_z))
+        keep = values != 0
+        matrices.append(sp.csc_matrix((values[keep], (rows[keep], cols[keep])), shape=(N * n_c, N * n_w + n_z)))
+        lower.append((-bound - shift).ravel()), upper.append((bound - shift).ravel())
+    return sp.vstack(matrices).tocsc(), np.concatenate(lower), np.concatenate(upper)
+
+
 def _solve_from(problem: BoundProblem, s: _Stepper, label: str, start: Rollout, travel_limit: float,
                 ipopt_options: dict[str, Any] | None) -> SemiActiveOptimum:
     import casadi as ca
 
+    from experiments.bound.sample_functions import mapped_nlp_functions
+
     begin = time.perf_counter()
     model = problem.model
     N, n_z, n_c = problem.n_samples, model.n_z, model.n_corners
+    n_w = n_z + n_c
     scale_z = np.maximum(np.max(np.abs(start.z), axis=0), 1e-6 * max(1.0, float(np.max(np.abs(start.z)))))
     scale_z = np.maximum(scale_z, 1e-12)
-    J_ref = max(start.mean_square, 1e-30)
-
-    Zs = ca.MX.sym("Z", n_z, N + 1)
-    Cs = ca.MX.sym("C", n_c, N)
-    S = ca.DM(np.repeat(scale_z[:, None], N + 1, axis=1))
-    Z = Zs * S
-    z_next, cost = s.mapped(Z[:, :N], Cs * C_SCALE, ca.DM(s.blocks))
-    objective = ca.sum2(cost) / J_ref
-    g = [ca.vec((z_next - Z[:, 1:]) / S[:, 1:])]
-    lbg, ubg = [np.zeros(n_z * N)], [np.zeros(n_z * N)]
-    g.append(ca.vec(ca.mtimes(ca.DM(model.C_def), Z[:, 1:]) / travel_limit))
-    lbg.append(-np.ones(n_c * N)), ubg.append(np.ones(n_c * N))
-    if problem.tire_load_limit is not None:
-        denominator = ca.DM(np.repeat((model.static_loads * problem.tire_load_limit)[:, None], N, axis=1))
-        road = ca.DM((s.sample_road[1:] @ model.D_tire.T).T)
-        g.append(ca.vec((ca.mtimes(ca.DM(model.C_tire), Z[:, 1:]) + road) / denominator))
-        lbg.append(-np.ones(n_c * N)), ubg.append(np.ones(n_c * N))
-    x = ca.vertcat(ca.vec(Zs), ca.vec(Cs))
-    lbz = -np.inf * np.ones((n_z, N + 1))
-    ubz = np.inf * np.ones((n_z, N + 1))
-    lbz[:, 0] = ubz[:, 0] = 0.0  # static equilibrium at t = 0, as the harness starts
-    lbx = np.concatenate([lbz.ravel(order="F"), np.full(n_c * N, problem.damper.c_min / C_SCALE)])
-    ubx = np.concatenate([ubz.ravel(order="F"), np.full(n_c * N, problem.damper.c_max / C_SCALE)])
-    x0 = np.concatenate([(start.z.T / scale_z[:, None]).ravel(order="F"), (start.c.T / C_SCALE).ravel(order="F")])
+    J_ref = max(start.mean_square, 1e-30) * problem.duration  # the NLP sums the samples' costs
+    A, lower, upper = _linear_rows(problem, s, scale_z, travel_limit)
+    nlp = mapped_nlp_functions(s.functions, N, s.P, scale_z, s.wy, J_ref, A)
+    lbx = np.full(N * n_w + n_z, -np.inf)
+    ubx = np.full(N * n_w + n_z, np.inf)
+    lbx[:n_z] = ubx[:n_z] = 0.0  # static equilibrium at t = 0, as the harness starts
+    for k in range(N):
+        lbx[k * n_w + n_z:(k + 1) * n_w] = problem.damper.c_min / C_SCALE
+        ubx[k * n_w + n_z:(k + 1) * n_w] = problem.damper.c_max / C_SCALE
+    W0 = np.vstack([start.z[:N].T / scale_z[:, None], start.c.T / C_SCALE])  # (n_w, N)
+    x0 = np.concatenate([W0.ravel(order="F"), start.z[N] / scale_z])
     options = dict(DEFAULT_IPOPT)
     options.update(ipopt_options or {})
-    solver = ca.nlpsol("semiactive_bound", "ipopt", {"x": x, "f": objective, "g": ca.vertcat(*g)},
-                       {"ipopt": options, "print_time": False})
-    solution = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg))
+    solver = ca.nlpsol("semiactive_bound", "ipopt", {"x": nlp.x, "f": nlp.f, "g": nlp.g},
+                       {"ipopt": options, "print_time": False, "calc_lam_p": False, "no_nlp_grad": True, "grad_f": nlp.grad_f, "jac_g": nlp.jac_g,
+                        "hess_lag": nlp.hess_lag})
+    n_defects = n_z * N
+    solution = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=np.concatenate([np.zeros(n_defects), lower]),
+                      ubg=np.concatenate([np.zeros(n_defects), upper]))
     stats = solver.stats()
     status = str(stats.get("return_status", "unknown"))
     if status in INFEASIBLE_STATUSES:
@@ -248,7 +263,8 @@ def _solve_from(problem: BoundProblem, s: _Stepper, label: str, start: Rollout, 
             limits += f", tire_load_limit={problem.tire_load_limit:.6g}"
         raise BoundInfeasible(f"{limits}: no semi-active trajectory of {problem.name!r} meets the limit(s) "
                               f"(IPOPT: {status}, started from {label}); raise the limit(s)")
-    c_opt = np.asarray(solution["x"][n_z * (N + 1):]).reshape(N, n_c) * C_SCALE
+    W = np.asarray(solution["x"][:N * n_w]).reshape(N, n_w)
+    c_opt = W[:, n_z:] * C_SCALE
     rollout = s.rollout(c_opt)
     violated = rollout.max_travel > travel_limit * (1 + LIMIT_RTOL) or (
         problem.tire_load_limit is not None and rollout.max_tire_load > problem.tire_load_limit * (1 + LIMIT_RTOL))
@@ -259,30 +275,10 @@ def _solve_from(problem: BoundProblem, s: _Stepper, label: str, start: Rollout, 
             + f": IPOPT found no semi-active trajectory of {problem.name!r} meeting the limit(s) ({status} after "
             f"{stats.get('iter_count')} iterations from {label}; its best has max travel {rollout.max_travel:.6g} m, "
             f"max tyre load ratio {rollout.max_tire_load:.4g}); raise the limit(s)")
-    return SemiActiveOptimum(rollout=rollout, ocp_mean_square=float(solution["f"]) * J_ref, status=status,
-                             success=bool(stats.get("success", False)), iterations=int(stats.get("iter_count", -1)),
-                             seconds=time.perf_counter() - begin, warm_start=label,
-                             attempts=((label, status, rollout.mean_square),))
-
-
-def _jit_options(problem: BoundProblem) -> dict[str, Any]:
-    """CasADi options compiling the sample map and its derivatives to C, when it pays.
-
-    Compiled derivatives evaluate about 10x faster than CasADi's virtual machine
-    but take seconds to compile (gcc -O1), so only problems of at least
-    :data:`JIT_MIN_SAMPLES` samples and at most :data:`JIT_MAX_CORNERS` corners are
-    compiled, and only when a C compiler is
-    on PATH (``SEMIACTIVE_NO_JIT=1`` turns it off).
-    """
-    import os
-    import shutil
-
-    if problem.n_samples < JIT_MIN_SAMPLES or problem.model.n_corners > JIT_MAX_CORNERS \
-            or os.environ.get("SEMIACTIVE_NO_JIT") \
-            or shutil.which(os.environ.get("CC", "gcc")) is None:
-        return {}
-    return {"jit": True, "compiler": "shell", "jit_name": "ride_step", "jit_cleanup": False,
-            "jit_options": {"flags": ["-O1"], "verbose": False, "cleanup": False}}  # the folder is removed whole
+    return SemiActiveOptimum(rollout=rollout, ocp_mean_square=float(solution["f"]) * J_ref / problem.duration,
+                             status=status, success=bool(stats.get("success", False)),
+                             iterations=int(stats.get("iter_count", -1)), seconds=time.perf_counter() - begin,
+                             warm_start=label, attempts=((label, status, rollout.mean_square),))
 
 
 def retry_from(problem: BoundProblem, found: SemiActiveOptimum, label: str, c: np.ndarray, travel_limit: float,

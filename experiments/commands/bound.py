@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _print_summary(s: dict) -> None:
-    metric = s["objective"]
+    metric = s["metric"]
     active = "-" if s["active_bound"] is None else f"{s['active_bound']:.5g}"
     print(f"  {metric}: passive {s['passive']:.5g}, semi-active optimum {s['semiactive_optimum']:.5g} "
           f"(replay {100 * s['replay_relative_difference']:+.3f} %), active bound {active}; "
