@@ -67,6 +67,6 @@ sampler: tpe
 sampler_options: {n_startup_trials: 12}
 seed: 0
 batch_size: 2
-budget: {trials: 40}
+budget: {trials: 60}
 workers: 2
 validate_top: 3
