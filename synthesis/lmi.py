@@ -117,6 +117,7 @@ __all__ = [
     "coupling_factors",
     "reconstruct_controller",
     "loop_transform_d22",
+    "finish_controller",
     "solve_lmi",
     "clarabel_settings",
 ]
@@ -535,15 +536,28 @@ def _lmi_constraints(d: PlantPartition, v: _Vars, formulation: str,
     gz = g * np.eye(nz)
     cons = []
     if formulation == "reduced":
-        LY = cp.bmat([[HY, Z((n, nw)), Z((n, nz))],
-                      [2 * BY.T, -gw, Z((nw, nz))],
-                      [2 * CY, 2 * Dcl, -gz]])
-        LX = cp.bmat([[HX, Z((n, nw)), Z((n, nz))],
-                      [2 * BX.T, -gw, Z((nw, nz))],
-                      [2 * CX, 2 * Dcl, -gz]])
-        eps = strictness * np.eye(n + nw + nz)
-        cons += [LY << -eps, LX << -eps]
-        v.psd_sizes += [n + nw + nz, n + nw + nz]
+        wy = [j for j in range(nw) if np.any(B1[:, j])]
+        zx = [i for i in range(nz) if np.any(C1[i, :])]
+        if isinstance(Dh, np.ndarray) and not np.any(Dh) and not np.any(D11) and wy and zx:
+            # Dcl = 0: a w column with B1 = 0 (a sensor noise) is a lone -gamma I block
+            # of LY, a z row with C1 = 0 (a control-force weight) one of LX: dropped
+            LY = cp.bmat([[HY, Z((n, len(wy))), Z((n, nz))],
+                          [2 * B1[:, wy].T, -g * np.eye(len(wy)), Z((len(wy), nz))],
+                          [2 * CY, Z((nz, len(wy))), -gz]])
+            LX = cp.bmat([[HX, Z((n, nw)), Z((n, len(zx)))],
+                          [2 * BX.T, -gw, Z((nw, len(zx)))],
+                          [2 * C1[zx, :], Z((len(zx), nw)), -g * np.eye(len(zx))]])
+            sizes = [n + len(wy) + nz, n + nw + len(zx)]
+        else:
+            LY = cp.bmat([[HY, Z((n, nw)), Z((n, nz))],
+                          [2 * BY.T, -gw, Z((nw, nz))],
+                          [2 * CY, 2 * Dcl, -gz]])
+            LX = cp.bmat([[HX, Z((n, nw)), Z((n, nz))],
+                          [2 * BX.T, -gw, Z((nw, nz))],
+                          [2 * CX, 2 * Dcl, -gz]])
+            sizes = [n + nw + nz, n + nw + nz]
+        cons += [LY << -strictness * np.eye(sizes[0]), LX << -strictness * np.eye(sizes[1])]
+        v.psd_sizes += sizes
     else:
         Ah = v.Ahat
         L = cp.bmat([[HY, Z((n, n)), Z((n, nw)), Z((n, nz))],
@@ -588,6 +602,22 @@ def region_constraints(d: PlantPartition, v, region: PoleRegion) -> list:
     return cons
 
 
+#: Fix ``Dhat = Dk = 0`` when ``D11 = 0`` (see `_dhat_zero`); a switch for measurements.
+DHAT_ZERO_WHEN_D11_ZERO = True
+
+
+def _dhat_zero(d: PlantPartition) -> bool:
+    """With ``D11 = 0`` (and D22 = 0, which the loop transformation provides) strictly
+    proper controllers lose nothing: every level above the optimum is reached with
+    ``Dk = 0`` (Doyle-Glover-Khargonekar-Francis 1989: the central controller is
+    strictly proper; Gahinet 1996, explicit controller formulas: ``Dk = 0`` is
+    admissible when D11 = 0). Then Dhat is the constant 0: nu * ny fewer
+    variables, and in the reduced form the w columns with ``B1 = 0`` (sensor
+    noises) and the z rows with ``C1 = 0`` (control-force weights) decouple and
+    are dropped (`_lmi_constraints`)."""
+    return DHAT_ZERO_WHEN_D11_ZERO and not np.any(d.D11)
+
+
 def _new_vars(d: PlantPartition, formulation: str, gamma) -> _Vars:
     n = d.n
     return _Vars(
@@ -595,7 +625,7 @@ def _new_vars(d: PlantPartition, formulation: str, gamma) -> _Vars:
         Y=cp.Variable((n, n), symmetric=True, name="Y"),
         Bhat=cp.Variable((n, d.ny), name="Bhat"),
         Chat=cp.Variable((d.nu, n), name="Chat"),
-        Dhat=cp.Variable((d.nu, d.ny), name="Dhat"),
+        Dhat=np.zeros((d.nu, d.ny)) if _dhat_zero(d) else cp.Variable((d.nu, d.ny), name="Dhat"),
         Ahat=cp.Variable((n, n), name="Ahat") if formulation == "full" else None,
         gamma=gamma,
     )
@@ -676,7 +706,8 @@ def _values(d: PlantPartition, v: _Vars, gamma: float, formulation: str, stats: 
         mu = float(np.linalg.eigvalsh(np.block([[Y, np.eye(n)], [np.eye(n), X]]))[0])
         return LmiSolution(X=X, Y=Y, Ahat=None, Bhat=None, Chat=None, Dhat=None,
                            gamma=float(gamma), mu=mu, lmi_max_eig=math.nan, stats=stats)
-    Bh, Ch, Dh = v.Bhat.value, v.Chat.value, v.Dhat.value
+    Bh, Ch = v.Bhat.value, v.Chat.value
+    Dh = v.Dhat if isinstance(v.Dhat, np.ndarray) else v.Dhat.value
     if any(M is None for M in (X, Y, Bh, Ch, Dh)):
         raise NumericalError(f"{stats.stage} LMI: solver returned no solution (status {stats.status})")
     A, B1, B2, C1, C2 = d.A, d.B1, d.B2, d.C1, d.C2
@@ -758,8 +789,13 @@ def _projected_constraints(d: PlantPartition, v: _Vars) -> list:
     Z = np.zeros
     NY = _null_basis(np.hstack([d.B2.T, d.D12.T]))      # (n + nz, k1)
     NX = _null_basis(np.hstack([d.C2, d.D21]))          # (n + nw, k2)
-    TY = np.block([[NY, Z((n + nz, nw))], [Z((nw, NY.shape[1])), np.eye(nw)]])
-    TX = np.block([[NX, Z((n + nw, nz))], [Z((nz, NX.shape[1])), np.eye(nz)]])
+    # a w column with B1 = 0 and D11 = 0 (a sensor noise) is a lone -gamma I block of LY
+    # after the projection, a z row with C1 = 0 and D11 = 0 (a force weight) one of LX:
+    # the selections below drop them (exact)
+    wy = [j for j in range(nw) if np.any(d.B1[:, j]) or np.any(d.D11[:, j])] or list(range(nw))
+    zx = [i for i in range(nz) if np.any(d.C1[i, :]) or np.any(d.D11[i, :])] or list(range(nz))
+    TY = np.block([[NY, Z((n + nz, len(wy)))], [Z((nw, NY.shape[1])), np.eye(nw)[:, wy]]])
+    TX = np.block([[NX, Z((n + nw, len(zx)))], [Z((nz, NX.shape[1])), np.eye(nz)[:, zx]]])
     LY = cp.bmat([[2 * (d.A @ Y), Z((n, nz)), Z((n, nw))],
                   [2 * (d.C1 @ Y), -g * np.eye(nz), Z((nz, nw))],
                   [2 * d.B1.T, 2 * d.D11.T, -g * np.eye(nw)]])
@@ -958,6 +994,43 @@ def loop_transform_d22(Ak, Bk, Ck, Dk, D22):
     Ak2 = Ak - Bk @ D22 @ Einv_Ck
     Bk2 = Bk - Bk @ D22 @ Einv_Dk
     return Ak2, Bk2, Einv_Ck, Einv_Dk
+
+
+def finish_controller(d0: PlantPartition, ds: PlantPartition, sc: Scaling, sol: LmiSolution):
+    """The controller of an LMI solution in the plant's units, and its conditioning.
+
+    Reconstructs K for the scaled plant with D22 = 0 (``d0``, the coordinates ``sol``
+    is in), applies the D22 loop transformation of the scaled plant ``ds`` and undoes
+    the u / y scaling ``K = diag(su) K_s diag(sy)``.
+
+    Returns
+    -------
+    K : control.StateSpace
+    conditioning : Conditioning
+
+    Raises
+    ------
+    NumericalError
+        Non-finite controller matrices, singular ``I - XY`` or an ill-posed D22 loop.
+    """
+    Ak, Bk, Ck, Dk = reconstruct_controller(d0, sol)
+    if np.any(ds.D22 != 0):
+        Ak, Bk, Ck, Dk = loop_transform_d22(Ak, Bk, Ck, Dk, ds.D22)
+    Bk = Bk * sc.y[None, :]
+    Ck = sc.u[:, None] * Ck
+    Dk = sc.u[:, None] * Dk * sc.y[None, :]
+    for label, M in (("Ak", Ak), ("Bk", Bk), ("Ck", Ck), ("Dk", Dk)):
+        if not np.all(np.isfinite(M)):
+            raise NumericalError(f"controller reconstruction produced non-finite {label}")
+    _, s, _ = coupling_factors(sol.X, sol.Y)
+    poles = np.linalg.eigvals(Ak) if Ak.size else np.zeros(1)
+    cond = Conditioning(
+        cond_factors=float(math.sqrt(s[0] / s[-1])), coupling_margin=sol.mu,
+        norm_X=float(np.linalg.norm(sol.X, 2)), norm_Y=float(np.linalg.norm(sol.Y, 2)),
+        controller_matrix_norm=float(np.linalg.norm(np.block([[Ak, Bk], [Ck, Dk]]), 2)),
+        controller_fastest_pole=float(np.abs(poles).max()),
+        controller_max_real_pole=float(poles.real.max()))
+    return control.ss(Ak, Bk, Ck, Dk), cond
 
 
 # --------------------------------------------------------------------------
@@ -1211,28 +1284,7 @@ def solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
                     f"||X||, ||Y|| up to {size_opt:.3g}); raise cap_factor: {exc3}") from exc3
         solves.append(sol.stats)
 
-    Ak, Bk, Ck, Dk = reconstruct_controller(d0, sol)
-    if np.any(ds.D22 != 0):
-        Ak, Bk, Ck, Dk = loop_transform_d22(Ak, Bk, Ck, Dk, ds.D22)
-    # undo the u / y scaling: K = diag(su) K_s diag(sy)
-    Bk = Bk * sc.y[None, :]
-    Ck = sc.u[:, None] * Ck
-    Dk = sc.u[:, None] * Dk * sc.y[None, :]
-    for label, M in (("Ak", Ak), ("Bk", Bk), ("Ck", Ck), ("Dk", Dk)):
-        if not np.all(np.isfinite(M)):
-            raise NumericalError(f"controller reconstruction produced non-finite {label}")
-    K = control.ss(Ak, Bk, Ck, Dk)
-    U, s, V = coupling_factors(sol.X, sol.Y)
-    poles = np.linalg.eigvals(Ak)
-    cond = Conditioning(
-        cond_factors=float(math.sqrt(s[0] / s[-1])),
-        coupling_margin=sol.mu,
-        norm_X=float(np.linalg.norm(sol.X, 2)),
-        norm_Y=float(np.linalg.norm(sol.Y, 2)),
-        controller_matrix_norm=float(np.linalg.norm(np.block([[Ak, Bk], [Ck, Dk]]), 2)),
-        controller_fastest_pole=float(np.abs(poles).max()),
-        controller_max_real_pole=float(poles.real.max()),
-    )
+    K, cond = finish_controller(d0, ds, sc, sol)
     return LmiDesign(K=K, gamma=float(level), gamma_opt=gamma_opt, solution=sol,
                      solves=tuple(solves), conditioning=cond, scaling=sc,
                      formulation=formulation, balancing=balancing)
