@@ -108,6 +108,8 @@ class ReproduceSettings:
         bound of every design-vehicle scenario, and the preview MPC on the
         quarter car (:mod:`experiments.bound.reproduce_section`; minutes per
         scenario, so off by default).
+    bound_vehicles : tuple of str
+        With ``bound``: the design vehicles whose scenarios get the bound (empty: every one).
     """
 
     quick: bool = False
@@ -123,6 +125,7 @@ class ReproduceSettings:
     inertia_band: bool = True
     baselines: bool = True
     bound: bool = False
+    bound_vehicles: tuple[str, ...] = ()
 
     @classmethod
     def create(cls, *, quick: bool = False, designs: Mapping[str, str | os.PathLike] | None = None,
@@ -152,6 +155,10 @@ class ReproduceSettings:
                 raise ValueError(f"{name} must be a positive number, got {value!r}")
         if self.engine not in ("casadi", "numpy"):
             raise ValueError(f"engine must be 'casadi' or 'numpy', got {self.engine!r}")
+        unknown = [v for v in self.bound_vehicles if v not in SHIPPED_DESIGNS]
+        if unknown:
+            raise ValueError(f"bound_vehicles: unknown vehicle(s) {', '.join(map(repr, unknown))}; valid: "
+                             f"{', '.join(SHIPPED_DESIGNS)}")
 
     def to_json(self) -> dict[str, Any]:
         return {"quick": self.quick, "duration": self.duration, "dt": self.dt, "controller_dt": self.controller_dt,
@@ -159,7 +166,7 @@ class ReproduceSettings:
                 "cache_dir": None if self.cache_dir is None else str(self.cache_dir),
                 "designs": {k: str(v) for k, v in self.designs.items()},
                 "tuned_designs": {k: str(v) for k, v in self.tuned_designs.items()}, "inertia_band": self.inertia_band,
-                "baselines": self.baselines, "bound": self.bound}
+                "baselines": self.baselines, "bound": self.bound, "bound_vehicles": list(self.bound_vehicles)}
 
 
 # ----------------------------------------------------------------------------- scenarios
@@ -380,9 +387,17 @@ PAPER_ENTRIES: tuple[ControllerEntry, ...] = (
 )
 
 
+#: Optimal-control peers run beside the paper's laws (issue 9): the clipped-optimal LQ law (Tseng & Hedrick,
+#: :mod:`controllers.lq`, default weights, full state measured) -- a causal law, not a classical candidate.
+OPTIMAL_CONTROL_ENTRIES: tuple[ControllerEntry, ...] = (
+    ControllerEntry("LQ", "clipped LQ", "lq", {}, classical=False),
+)
+
+
 def controller_entries(settings: ReproduceSettings, scenario: Scenario) -> tuple[ControllerEntry, ...]:
-    """The labelled controllers run on ``scenario``: the paper's, plus the baselines on design-vehicle roads."""
-    entries = PAPER_ENTRIES
+    """The labelled controllers run on ``scenario``: the paper's, the optimal-control peers, plus the baselines
+    on design-vehicle roads."""
+    entries = PAPER_ENTRIES + OPTIMAL_CONTROL_ENTRIES
     if settings.baselines and scenario.vehicle == scenario.design_vehicle:
         entries += tuple(e for e in CLASSICAL_FAMILY if e.runs_on(scenario.design_vehicle))
     return entries
@@ -624,7 +639,8 @@ def reproduce(settings: ReproduceSettings | None = None, *, log: Callable[[str],
         say(f"[{index}/{len(all_scenarios)}] {scenario.vehicle} on {scenario.road_name}: "
             f"{len(cases)} controllers in {time.perf_counter() - phase:.1f} s ("
             + ", ".join(f"{_name(k)} {v['rms_accel']:.3g}" for k, v in metrics.items()) + " m/s^2 RMS)")
-        if settings.bound and scenario.vehicle == scenario.design_vehicle:  # issue 9: what is achievable
+        if settings.bound and scenario.vehicle == scenario.design_vehicle and (  # issue 9: what is achievable
+                not settings.bound_vehicles or scenario.vehicle in settings.bound_vehicles):
             from experiments.bound.reproduce_section import scenario_bound
 
             phase = time.perf_counter()

@@ -76,56 +76,110 @@ def _fraction(passive: float, optimum: float, value: float) -> float:
     return (passive - value) / (passive - optimum) if passive != optimum else float("nan")
 
 
+def fraction_metrics(result: Any) -> tuple[str, ...]:
+    """Metrics whose fraction of the achievable improvement is tabulated: the bound's metric first."""
+    names = [result.metric] + [m for m in FRACTION_METRICS if m != result.metric]
+    if result.problem.metric != result.problem.objective:  # a vehicle: its pitch and roll terms too
+        names += [m for m in ("rms_pitch_accel", "rms_roll_accel") if m in result.passive.metrics]
+    return tuple(names)
+
+
+def bracket(result: Any, metrics: Mapping[str, Mapping[str, float]]) -> dict[str, Any]:
+    """The two-sided bracket of one scenario, checked: ``active <= optimum <= every causal law within the limits``.
+
+    Returns a dict with ``holds`` (bool), ``best_causal`` (label, value) among the laws
+    within the limits, ``violations`` (text) and ``outside_limits`` (labels not compared).
+    """
+    metric = result.metric
+    optimum, active = result.optimum, result.active_bound
+    causal = {label: run for label, run in result.causal.items() if label != "Passive"}
+    within = {label: run.metrics[metric] for label, run in causal.items() if run.within_limits}
+    outside = sorted(label for label, run in causal.items() if not run.within_limits)
+    violations = []
+    if active is not None and active > optimum:
+        violations.append(f"active bound {active:.5g} > optimum {optimum:.5g}")
+    violations += [f"{label} {value:.5g} < optimum {optimum:.5g}" for label, value in within.items() if value < optimum]
+    best = min(((value, label) for label, value in within.items()), default=None)
+    return {"holds": not violations, "best_causal": None if best is None else (best[1], best[0]),
+            "violations": violations, "outside_limits": outside}
+
+
 def add_report_section(report: Any, bounds: list[ScenarioBound]) -> None:
     """Add the bound's section to ``report`` (an :class:`experiments.report.Report`)."""
     if not bounds:
         return
+    from experiments.report import VerdictItem
+
     section = report.section("What is achievable: the clairvoyant semi-active optimum")
     section.paragraph(
         "For each vehicle x road: the semi-active optimum (the damping coefficient of every corner at every "
-        "controller sample chosen with the whole road known, CasADi + IPOPT, multiple shooting on the harness's "
-        "exact step; a local optimum, hence an *achievable* value, replayed open loop through the harness), and "
-        "the active lower bound (an unconstrained force held per sample, a convex QP: no semi-active law can do "
-        "better). Both minimize the RMS body acceleration with the suspension travel limited to the passive "
-        "car's maximum on that road. *Fraction of achievable* = (passive - law) / (passive - optimum) for each "
-        "metric; the optimum is optimal for RMS acceleration only, so other metrics' fractions can exceed 100 %, "
-        "and so can a law that travels beyond the limit.")
-    rows = []
+        "controller sample chosen with the whole road known, CasADi + IPOPT, multiple shooting with one exact "
+        "Taylor step per sample; a local optimum, hence an *achievable* value, replayed open loop through the "
+        "harness), and the active lower bound (an unconstrained force held per sample, a convex QP: no "
+        "semi-active law can do better). Both minimize the bound's metric with the suspension travel limited to "
+        "the passive car's maximum on that road: RMS body acceleration for the quarter car; for the 6-axle "
+        "vehicle the *ride index*, sqrt of the mean over heave, pitch and roll of (RMS / passive RMS)², the "
+        "three ratios the report shows (passive = 1). *Fraction of achievable* = (passive - law) / (passive - "
+        "optimum) for each metric; the optimum is optimal for the bound's metric only, so other metrics' "
+        "fractions can exceed 100 %, and so can a law that travels beyond the limit.")
+    rows, verdicts = [], []
     for b in bounds:
         r = b.result
-        rows.append((b.vehicle, b.road, f"{r.passive.metrics['rms_accel']:.4g}", f"{r.optimum:.4g}",
+        check = bracket(r, b.metrics)
+        best = check["best_causal"]
+        rows.append((b.vehicle, b.road, r.metric, f"{r.passive.metrics[r.metric]:.4g}",
+                     "-" if best is None else f"{best[0]} {best[1]:.4g}", f"{r.optimum:.4g}",
                      "-" if r.active_bound is None else f"{r.active_bound:.4g}",
                      f"{100 * r.replay.relative_difference:+.4f} %", f"{1e3 * r.travel_limit:.1f}",
                      f"{r.semiactive.iterations} / {r.semiactive.seconds:.0f} s",
-                     ", ".join(r.beaten_by()) or "none"))
-    section.table(("vehicle", "road", "passive", "semi-active optimum", "active bound", "replay",
-                   "travel limit [mm]", "IPOPT iterations / time", "causal laws below the optimum"),
-                  rows, caption="RMS body acceleration [m/s²]")
+                     ", ".join(check["outside_limits"]) or "none"))
+        text = (f"{b.vehicle} on {b.road}: active {'-' if r.active_bound is None else format(r.active_bound, '.4g')}"
+                f" <= optimum {r.optimum:.4g} <= best causal law within the limits "
+                f"{'-' if best is None else f'{best[0]} {best[1]:.4g}'} ({r.metric}); replay "
+                f"{100 * r.replay.relative_difference:+.3f} %")
+        if check["violations"]:
+            text += "; violated: " + "; ".join(check["violations"])
+        verdicts.append(VerdictItem("holds" if check["holds"] and r.replay_ok else "does not hold", text))
+    section.table(("vehicle", "road", "metric", "passive", "best causal (within limits)", "semi-active optimum",
+                   "active bound", "replay", "travel limit [mm]", "IPOPT iterations / time",
+                   "laws beyond the travel limit"), rows,
+                  caption="The bracket on the bound's metric (RMS body acceleration [m/s²] or the ride index [-])")
+    section.verdicts(verdicts)
     claims = []
     for b in bounds:
         r = b.result
-        passive = {m: r.passive.metrics[m] for m in FRACTION_METRICS}
-        optimum = {m: r.replay.metrics[m] for m in FRACTION_METRICS}
+        names = fraction_metrics(r)
+        passive = {m: r.passive.metrics[m] for m in names}
+        optimum = {m: r.replay.metrics[m] for m in names}
         table, ranked = [], []
         for label, values in b.metrics.items():
+            if label == "Passive":
+                continue
+            values = r.problem.with_metric(values)
             within = r.causal[label].within_limits if label in r.causal else None
-            fractions = [_fraction(passive[m], optimum[m], values[m]) for m in FRACTION_METRICS]
-            table.append((label, *(f"{100 * f:.0f} %" for f in fractions),
+            fractions = [_fraction(passive[m], optimum[m], values[m]) for m in names]
+            table.append((label, f"{values[r.metric]:.4g}", *(f"{100 * f:.0f} %" for f in fractions),
                           f"{1e3 * values['max_travel']:.1f}", {True: "yes", False: "no", None: "-"}[within]))
             ranked.append((fractions[0], label, within))
-        section.table(("controller", *(f"{m} fraction" for m in FRACTION_METRICS), "max travel [mm]",
+        section.table(("controller", r.metric, *(f"{m} fraction" for m in names), "max travel [mm]",
                        "within travel limit"), table,
                       caption=f"{b.vehicle} on {b.road}: fraction of the achievable improvement")
         section.image(f"figures/{b.vehicle}__{b.road}__optimal_damping.png",
                       f"{b.vehicle} on {b.road}: optimal damping beside PDD's and H∞'s", b.figure)
         ranked.sort(reverse=True)
         best = ranked[0]
-        claims.append(f"{b.vehicle} on {b.road}: the optimum lowers RMS acceleration from "
-                      f"{r.passive.metrics['rms_accel']:.3g} to {r.optimum:.3g} m/s² (active bound "
-                      f"{'-' if r.active_bound is None else format(r.active_bound, '.3g')}); closest law "
-                      f"{best[1]} with {100 * best[0]:.0f} % of the achievable improvement; order "
-                      + " > ".join(f"{label} {100 * f:.0f} %" + ("" if within is not False else " (beyond the "
-                                                                   "travel limit)") for f, label, within in ranked)
-                      + ".")
+        mpc = next((f for f, label, _ in ranked if label == MPC_LABEL), None)
+        causal_best = next(((f, label) for f, label, within in ranked
+                            if label != MPC_LABEL and within is not False), None)
+        text = (f"{b.vehicle} on {b.road}: the optimum lowers {r.metric} from {r.passive.metrics[r.metric]:.3g} to "
+                f"{r.optimum:.3g} (active bound {'-' if r.active_bound is None else format(r.active_bound, '.3g')});"
+                f" closest law {best[1]} with {100 * best[0]:.0f} % of the achievable improvement; order "
+                + " > ".join(f"{label} {100 * f:.0f} %" + ("" if within is not False else " (beyond the travel "
+                                                             "limit)") for f, label, within in ranked) + ".")
+        if mpc is not None and causal_best is not None:
+            between = causal_best[0] <= mpc <= 1.0
+            text += (f" Preview MPC {100 * mpc:.0f} %: {'between' if between else 'not between'} the best causal "
+                     f"law within the limits ({causal_best[1]}, {100 * causal_best[0]:.0f} %) and the optimum.")
+        claims.append(text)
     closeness = section.section("How close each method is")
     closeness.bullets(claims)

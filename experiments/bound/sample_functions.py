@@ -7,7 +7,8 @@ per-sample functions of the *scaled* variables ``w = [z / S; c / C_SCALE]``
 
 * ``eval``: ``(zs, cs, P, S, wy) -> (z_next / S, cost)`` (``wy`` the weights of the
   performance output's rows, an input too);
-* ``jac``: the same and the dense Jacobian of ``[z_next / S; cost]`` with respect to ``w``;
+* ``grad``: the gradient of ``cost`` with respect to ``w`` (reverse mode, for IPOPT's ``grad_f``);
+* ``jac``: the dense Jacobian of ``[z_next / S; cost]`` with respect to ``w``;
 * ``hess``: the dense Hessian of ``sigma cost + lam' (z_next / S)`` with respect to ``w``.
 
 built on :meth:`controllers.ride_ocp.RideModel.casadi_sample` and written to C in
@@ -40,7 +41,7 @@ class SampleFunctions:
 
     Attributes
     ----------
-    eval, jac, hess : casadi.Function
+    eval, grad, jac, hess : casadi.Function
         See the module docstring.
     n_z, n_c, n_p : int
         States, corners, road-coefficient columns per sample.
@@ -51,6 +52,7 @@ class SampleFunctions:
     """
 
     eval: Any
+    grad: Any
     jac: Any
     hess: Any
     n_z: int
@@ -98,10 +100,12 @@ def build_sample_functions(model: Any, m: int, h: float, c_max: float, *, compil
     hessian = ca.densify(ca.hessian(sigma * cost + ca.dot(lam, zn), w)[0])
     f_eval = ca.Function(f"{name}_eval", [zs, cs, P, S, wy], [zn, cost], ["zs", "cs", "P", "S", "wy"],
                          ["zn", "cost"])
+    f_grad = ca.Function(f"{name}_grad", [zs, cs, P, S, wy], [ca.gradient(cost, w)], ["zs", "cs", "P", "S", "wy"],
+                         ["grad"])
     f_jac = ca.Function(f"{name}_jac", [zs, cs, P, S, wy], [jacobian], ["zs", "cs", "P", "S", "wy"], ["jac"])
     f_hess = ca.Function(f"{name}_hess", [zs, cs, P, S, wy, sigma, lam], [hessian],
                          ["zs", "cs", "P", "S", "wy", "sigma", "lam"], ["hess"])
-    functions = (f_eval, f_jac, f_hess)
+    functions = (f_eval, f_grad, f_jac, f_hess)
     compiler = os.environ.get("CC", "gcc")
     if not compile or os.environ.get("SEMIACTIVE_NO_JIT") or shutil.which(compiler) is None:
         return SampleFunctions(*functions, n_z=n_z, n_c=n_c, n_p=n_p, compiled=False, library=None)
@@ -212,7 +216,8 @@ def mapped_nlp_functions(functions: SampleFunctions, N: int, P: Any, S: Any, wy:
     constant_dm = ca.DM(ca.Sparsity(constant.shape[0], constant.shape[1], constant.indptr.tolist(),
                                     constant.indices.tolist()), constant.data.tolist())
     jac_g = ca.Function("jac_g", [x, p], [g, defect_part + constant_dm], ["x", "p"], ["g", "jac_g_x"])
-    grad = ca.vertcat(ca.vec(jac[n_z, :]) / J_ref, ca.MX.zeros(n_z))
+    gradient = functions.grad.map(N)(Zs, Cs, P_dm, S_dm, wy_dm)  # (n_w, N)
+    grad = ca.vertcat(ca.vec(gradient) / J_ref, ca.MX.zeros(n_z))
     grad_f = ca.Function("grad_f", [x, p], [f, grad], ["x", "p"], ["f", "grad_f_x"])
 
     lam_f = ca.MX.sym("lam_f")

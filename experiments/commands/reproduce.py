@@ -54,10 +54,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("--no-baselines", action="store_true",
                         help="skip the skyhook family, the fair H-infinity designs and the verdicts against the "
                              "best causal law")
-    parser.add_argument("--bound", action="store_true",
-                        help="also the clairvoyant semi-active optimum, the active lower bound, clipped LQ and the preview MPC "
+    parser.add_argument("--bound", nargs="*", default=None, metavar="VEHICLE",
+                        help="also the clairvoyant semi-active optimum, the active lower bound and the preview MPC "
                              "per design-vehicle scenario, with each law's fraction of the achievable improvement "
-                             "(slow: minutes per scenario, the 6-axle's longest)")
+                             "(slow: minutes per scenario, the 6-axle's longest); optionally only for the named "
+                             "vehicles (quarter_car, six_axle)")
     parser.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     parser.set_defaults(func=main)
     return parser
@@ -85,7 +86,8 @@ def main(args: argparse.Namespace) -> int:
         settings = ReproduceSettings.create(quick=args.quick, designs=_designs(args.design), engine=args.engine,
                                             use_cache=not args.no_cache, cache_dir=args.cache_dir,
                                             inertia_band=not args.no_inertia_band,
-                                            baselines=not args.no_baselines, bound=args.bound)
+                                            baselines=not args.no_baselines, bound=args.bound is not None,
+                                            bound_vehicles=tuple(args.bound or ()))
     except ValueError as error:
         raise CommandError(str(error)) from None
     start = time.perf_counter()

@@ -1,0 +1,127 @@
+"""The bound's per-sample Taylor step, its compiled-derivative NLP assembly, and the vehicles' ride index."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controllers.ride_ocp import RideModel, exact_sample_map
+from experiments.bound.problem import RIDE_INDEX, BoundProblem
+from experiments.bound.sample_functions import build_sample_functions, mapped_nlp_functions
+from plants import MultiAxleVehicle, QuarterCar
+from plants.damper import SemiActiveDamper
+from plants.roads import CosineBump
+
+_VEHICLE_WEIGHTS = {"a_heave": 1.0, "a_pitch": 0.5, "a_roll": 2.0}
+
+
+def _smooth_road(model: RideModel, t: np.ndarray) -> np.ndarray:
+    return np.stack([0.02 * np.sin(2 * np.pi * 3 * t + k) + 0.01 * np.cos(2 * np.pi * 11 * t + 2 * k)
+                     for k in range(model.n_r)], axis=1)
+
+
+def _chain(model, m, h, road, samples, seed=1):
+    """Three samples by the Taylor sample function and by the expm maps (the NumPy engine's)."""
+    f = model.casadi_sample(m, h, 40_000.0)
+    segments, _ = model.sample_plan(m, h, 40_000.0)
+    P = model.road_coefficients(road, m, h, segments)
+    width = P.shape[1] // samples
+    rng = np.random.default_rng(seed)
+    z_ref = z = rng.normal(size=model.n_z) * 1e-2
+    cost_ref = cost = 0.0
+    for k in range(samples):
+        c = rng.uniform(2000, 40_000, model.n_corners)
+        z_ref, a = exact_sample_map(model, c, h, m, road[k * m:(k + 1) * m + 1], z_ref)
+        z_next, b = f(z, c, P[:, k * width:(k + 1) * width])
+        z, cost_ref, cost = np.asarray(z_next).ravel(), cost_ref + a, cost + float(b)
+    return z, z_ref, cost, cost_ref
+
+
+@pytest.mark.parametrize("plant, weights", [(QuarterCar.paper(), None),
+                                            (MultiAxleVehicle.paper_six_axle(), _VEHICLE_WEIGHTS)])
+def test_sample_per_harness_step_equals_the_expm_maps(plant, weights):
+    """1 ms harness steps, 5 per sample: one Taylor segment per step with the road linear in it, as the
+    NumPy engine; the state to 1e-9, the cost sum (integral + Euler-Maclaurin) to 1e-4."""
+    model = RideModel.build(plant, "absorbed_power", weights)
+    assert model.sample_plan(5, 1e-3, 40_000.0)[0] == 5
+    t = np.arange(3 * 5 + 1) * 1e-3
+    z, z_ref, cost, cost_ref = _chain(model, 5, 1e-3, _smooth_road(model, t), 3)
+    assert np.max(np.abs(z - z_ref)) <= 1e-9 * np.max(np.abs(z_ref))
+    assert cost == pytest.approx(cost_ref, rel=1e-4)
+
+
+@pytest.mark.parametrize("plant, weights", [(QuarterCar.paper(), None),
+                                            (MultiAxleVehicle.paper_six_axle(), _VEHICLE_WEIGHTS)])
+def test_one_segment_per_sample_on_a_smooth_road(plant, weights):
+    """The bound's default grid (0.1 ms harness step, 1 kHz samples): one Taylor series per sample with a
+    cubic road; against the harness's piecewise-linear road the difference is the road's interpolation
+    error, below 1e-4 relative on a 3 Hz + 11 Hz road."""
+    model = RideModel.build(plant, "rms_accel", weights)
+    assert model.sample_plan(10, 1e-4, 40_000.0)[0] == 1
+    t = np.arange(3 * 10 + 1) * 1e-4
+    z, z_ref, cost, cost_ref = _chain(model, 10, 1e-4, _smooth_road(model, t), 3)
+    assert np.max(np.abs(z - z_ref)) <= 1e-4 * np.max(np.abs(z_ref))
+    assert cost == pytest.approx(cost_ref, rel=1e-4)
+
+
+@pytest.mark.parametrize("plant, N", [(QuarterCar.paper(), 4), (MultiAxleVehicle.paper_six_axle(), 2)])
+def test_assembled_derivatives_equal_casadi_ad(plant, N):
+    """grad_f, jac_g and hess_lag assembled from the mapped per-sample functions equal CasADi's own
+    derivatives of the NLP's expressions (the uncompiled SX functions are differentiable)."""
+    import casadi as ca
+    import scipy.sparse as sp
+
+    model = RideModel.build(plant, "rms_accel", None if plant.n_corners == 1 else _VEHICLE_WEIGHTS)
+    functions = build_sample_functions(model, 10, 1e-4, 40_000.0, compile=False)
+    rng = np.random.default_rng(0)
+    n_w = model.n_z + model.n_corners
+    n_x = n_w * N + model.n_z
+    P = rng.normal(size=(model.n_r, N * functions.n_p)) * 1e-2
+    S = rng.uniform(0.5, 2.0, model.n_z) * 1e-2
+    wy = rng.uniform(0.5, 2.0, model.H0.shape[0])
+    A = sp.random(3, n_x, density=0.3, random_state=1, format="csc")
+    nlp = mapped_nlp_functions(functions, N, P, S, wy, 0.7, A)
+    x = rng.normal(size=n_x)
+    x[np.arange(N)[:, None] * n_w + model.n_z + np.arange(model.n_corners)] = rng.uniform(2, 40, (N, model.n_corners))
+    lam_f, lam_g = 1.3, rng.normal(size=nlp.g.shape[0])
+    reference = ca.Function("reference", [nlp.x], [ca.gradient(nlp.f, nlp.x), ca.jacobian(nlp.g, nlp.x),
+                                                    ca.triu(ca.hessian(lam_f * nlp.f + ca.dot(ca.DM(lam_g), nlp.g),
+                                                                       nlp.x)[0])])
+    grad_ref, jac_ref, hess_ref = (np.asarray(ca.densify(v)) for v in reference(x))
+    _, grad = nlp.grad_f(x, [])
+    _, jac = nlp.jac_g(x, [])
+    hess = nlp.hess_lag(x, [], lam_f, lam_g)
+    assert np.allclose(np.asarray(grad).ravel(), grad_ref.ravel(), rtol=1e-9, atol=1e-9 * np.abs(grad_ref).max())
+    assert np.allclose(np.asarray(ca.densify(jac)), jac_ref, rtol=1e-9, atol=1e-9 * np.abs(jac_ref).max())
+    hess = np.asarray(ca.densify(hess))
+    assert np.allclose(hess, hess_ref, rtol=1e-8, atol=1e-9 * np.abs(hess_ref).max())
+    assert np.all(np.tril(hess, -1) == 0)  # IPOPT takes the upper triangle
+
+
+def test_weights_are_validated():
+    with pytest.raises(ValueError, match="weights"):
+        RideModel.build(MultiAxleVehicle.paper_six_axle(), "rms_accel", {"a_pitch": 1.0})
+    with pytest.raises(ValueError, match=r"weights\['a_roll'\]"):
+        RideModel.build(MultiAxleVehicle.paper_six_axle(), "rms_accel", {"a_heave": 1.0, "a_roll": -1.0})
+
+
+def test_vehicle_ride_index_weighs_heave_pitch_and_roll_against_passive():
+    """The 6-axle bound's metric is sqrt(mean over heave, pitch, roll of (RMS / passive RMS)^2), computed
+    here independently from two harness runs; passive scores 1."""
+    import controllers
+    from experiments.harness import simulate
+    from experiments.metrics import ride_metrics
+
+    truck, damper = MultiAxleVehicle.paper_six_axle(), SemiActiveDamper.paper()
+    road = CosineBump(height=0.05, length=1.0, position=0.3, speed=10.0, track="left", name="left_bump")
+    problem = BoundProblem(truck, damper, road, duration=0.3)
+    assert problem.metric == RIDE_INDEX and problem.terms == ("a_heave", "a_pitch", "a_roll")
+    runs = {name: ride_metrics(simulate(problem.case(controllers.build(name, params, truck, damper)))[0])
+            for name, params in (("passive", {"c": 5000.0}), ("pdd", {}))}
+    keys = ("rms_accel", "rms_pitch_accel", "rms_roll_accel")
+    expected = np.sqrt(np.mean([(runs["pdd"][k] / runs["passive"][k]) ** 2 for k in keys]))
+    assert problem.with_metric(runs["pdd"])[RIDE_INDEX] == pytest.approx(expected, rel=1e-9)
+    assert problem.with_metric(runs["passive"])[RIDE_INDEX] == pytest.approx(1.0, rel=1e-9)
+    # the weighted model's mean square is the index squared: rows a_heave, a_pitch, a_roll
+    assert problem.model.H0.shape[0] == 3
+    assert QuarterCar.paper().n_corners == 1 and BoundProblem(QuarterCar.paper(), damper, road).metric == "rms_accel"
