@@ -125,3 +125,24 @@ def test_vehicle_ride_index_weighs_heave_pitch_and_roll_against_passive():
     # the weighted model's mean square is the index squared: rows a_heave, a_pitch, a_roll
     assert problem.model.H0.shape[0] == 3
     assert QuarterCar.paper().n_corners == 1 and BoundProblem(QuarterCar.paper(), damper, road).metric == "rms_accel"
+
+
+def test_bracket_verdict_flags_every_violation():
+    """reproduce's bracket check: active <= optimum <= every causal law within the limits; laws beyond the
+    travel limit are listed, not compared."""
+    from types import SimpleNamespace
+
+    from experiments.bound.reproduce_section import bracket
+
+    def run(value, within=True):
+        return SimpleNamespace(metrics={"rms_accel": value}, within_limits=within)
+
+    result = SimpleNamespace(metric="rms_accel", optimum=2.6, active_bound=0.5,
+                             causal={"Passive": run(5.3), "PDD": run(3.4), "LQ": run(2.9), "far": run(2.0, False)})
+    check = bracket(result, {})
+    assert check["holds"] and check["best_causal"] == ("LQ", 2.9) and check["outside_limits"] == ["far"]
+    result.causal["lucky"] = run(2.5)
+    result.active_bound = 2.7
+    check = bracket(result, {})
+    assert not check["holds"] and len(check["violations"]) == 2
+    assert any("lucky" in v for v in check["violations"]) and any("active" in v for v in check["violations"])

@@ -25,7 +25,7 @@ from experiments.baselines import CLASSICAL_FAMILY
 from experiments.cli import main
 from experiments.metrics import METRIC_UNITS
 from experiments.claims import CLAIMS, PAPER_TABLES, evaluate_claims
-from experiments.reproduce import TUNED_DESIGNS, shipped_tuned_designs, tuned_claims
+from experiments.reproduce import OPTIMAL_CONTROL_ENTRIES, TUNED_DESIGNS, shipped_tuned_designs, tuned_claims
 from experiments.claims import paper_improvement as _paper_improvement
 from experiments.results import read_results
 
@@ -137,6 +137,7 @@ def test_results_json_has_every_metric_for_every_controller_and_vehicle(quick_ru
         for road in roads:
             labels = {r.controller for r in results.select(vehicle=vehicle, road=road)}
             expected = {"Passive", "ADD", "PDD", "Hinf", "Hinf_direct"}
+            expected |= {e.label for e in OPTIMAL_CONTROL_ENTRIES}  # issue 9: clipped LQ
             expected |= {e.label for e in CLASSICAL_FAMILY if e.runs_on(vehicle)}  # issue 14 baselines
             expected |= {label for label in shipped_tuned_designs() if TUNED_DESIGNS[label][0] == vehicle}
             assert labels == expected, (vehicle, road)
