@@ -37,30 +37,24 @@ def _chain(model, m, h, road, samples, seed=1):
     return z, z_ref, cost, cost_ref
 
 
-@pytest.mark.parametrize("plant, weights", [(QuarterCar.paper(), None),
-                                            (MultiAxleVehicle.paper_six_axle(), _VEHICLE_WEIGHTS)])
-def test_sample_per_harness_step_equals_the_expm_maps(plant, weights):
-    """1 ms harness steps, 5 per sample: one Taylor segment per step with the road linear in it, as the
-    NumPy engine; the state to 1e-9, the cost sum (integral + Euler-Maclaurin) to 1e-4."""
-    model = RideModel.build(plant, "absorbed_power", weights)
-    assert model.sample_plan(5, 1e-3, 40_000.0)[0] == 5
-    t = np.arange(3 * 5 + 1) * 1e-3
-    z, z_ref, cost, cost_ref = _chain(model, 5, 1e-3, _smooth_road(model, t), 3)
-    assert np.max(np.abs(z - z_ref)) <= 1e-9 * np.max(np.abs(z_ref))
-    assert cost == pytest.approx(cost_ref, rel=1e-4)
+_PLANTS = [(QuarterCar.paper(), None), (MultiAxleVehicle.paper_six_axle(), _VEHICLE_WEIGHTS)]
 
 
-@pytest.mark.parametrize("plant, weights", [(QuarterCar.paper(), None),
-                                            (MultiAxleVehicle.paper_six_axle(), _VEHICLE_WEIGHTS)])
-def test_one_segment_per_sample_on_a_smooth_road(plant, weights):
-    """The bound's default grid (0.1 ms harness step, 1 kHz samples): one Taylor series per sample with a
-    cubic road; against the harness's piecewise-linear road the difference is the road's interpolation
-    error, below 1e-4 relative on a 3 Hz + 11 Hz road."""
-    model = RideModel.build(plant, "rms_accel", weights)
-    assert model.sample_plan(10, 1e-4, 40_000.0)[0] == 1
-    t = np.arange(3 * 10 + 1) * 1e-4
-    z, z_ref, cost, cost_ref = _chain(model, 10, 1e-4, _smooth_road(model, t), 3)
-    assert np.max(np.abs(z - z_ref)) <= 1e-4 * np.max(np.abs(z_ref))
+@pytest.mark.parametrize("plant, weights", _PLANTS)
+@pytest.mark.parametrize("objective, m, h, segments, z_rtol", [
+    # 1 ms harness steps, 5 per sample: one Taylor segment per step with the road linear in it, as the
+    # NumPy engine: the state to 1e-9
+    ("absorbed_power", 5, 1e-3, 5, 1e-9),
+    # the bound's default grid (0.1 ms steps, 1 kHz samples): one Taylor series per sample with a cubic
+    # road; against the harness's piecewise-linear road the difference is the road's interpolation error
+    ("rms_accel", 10, 1e-4, 1, 1e-4)])
+def test_sample_function_equals_the_expm_maps(plant, weights, objective, m, h, segments, z_rtol):
+    """Three samples of the Taylor sample function against the expm maps on a 3 Hz + 11 Hz road: the
+    state to ``z_rtol``, the cost sum (exact integral + Euler-Maclaurin) to 1e-4."""
+    model = RideModel.build(plant, objective, weights)
+    assert model.sample_plan(m, h, 40_000.0)[0] == segments
+    z, z_ref, cost, cost_ref = _chain(model, m, h, _smooth_road(model, np.arange(3 * m + 1) * h), 3)
+    assert np.max(np.abs(z - z_ref)) <= z_rtol * np.max(np.abs(z_ref))
     assert cost == pytest.approx(cost_ref, rel=1e-4)
 
 
