@@ -20,6 +20,8 @@ import numpy as np
 FRACTION_METRICS = ("rms_accel", "absorbed_power", "wk_rms")
 #: Label of the preview MPC row.
 MPC_LABEL = "MPC_preview"
+#: How the bound's own warm-start laws (default gains) are shown when the scenario has no law of that label.
+WARM_START_DISPLAY = {"SH-ADD": "SH-ADD (default gains, warm start)", "PDD": "PDD (warm start)"}
 
 
 @dataclass(frozen=True)
@@ -34,6 +36,8 @@ class ScenarioBound:
         Controller label -> ride metrics (every controller of the scenario, MPC included).
     figure : bytes
         PNG of the optimal c(t) beside PDD's and H∞'s.
+    scenario_labels : frozenset of str
+        Labels the scenario itself ran (the others are the bound's own warm starts and the MPC).
     """
 
     vehicle: str
@@ -41,6 +45,7 @@ class ScenarioBound:
     result: Any
     metrics: Mapping[str, Mapping[str, float]]
     figure: bytes
+    scenario_labels: frozenset = frozenset()
 
 
 def scenario_bound(vehicle: str, road_name: str, plant: Any, damper: Any, road: Any, controllers: Mapping[str, Any],
@@ -69,7 +74,8 @@ def scenario_bound(vehicle: str, road_name: str, plant: Any, damper: Any, road: 
     figure = damping_figure(t, result.semiactive.rollout.c[:, 0], others,
                             title=f"{vehicle} on {road_name}: damping at the first corner",
                             c_range=(damper.c_min, damper.c_max))
-    return ScenarioBound(vehicle=vehicle, road=road_name, result=result, metrics=all_metrics, figure=figure)
+    return ScenarioBound(vehicle=vehicle, road=road_name, result=result, metrics=all_metrics, figure=figure,
+                         scenario_labels=frozenset(metrics))
 
 
 def _fraction(passive: float, optimum: float, value: float) -> float:
@@ -87,19 +93,22 @@ def fraction_metrics(result: Any) -> tuple[str, ...]:
 def bracket(result: Any, metrics: Mapping[str, Mapping[str, float]]) -> dict[str, Any]:
     """The two-sided bracket of one scenario, checked: ``active <= optimum <= every causal law within the limits``.
 
-    Returns a dict with ``holds`` (bool), ``best_causal`` (label, value) among the laws
+    Every semi-active law within the limits is compared, the preview MPC (:data:`MPC_LABEL`, not
+    causal) too; ``best_causal`` excludes it.
+
+    Returns a dict with ``holds`` (bool), ``best_causal`` (label, value) among the causal laws
     within the limits, ``violations`` (text) and ``outside_limits`` (labels not compared).
     """
     metric = result.metric
     optimum, active = result.optimum, result.active_bound
-    causal = {label: run for label, run in result.causal.items() if label != "Passive"}
-    within = {label: run.metrics[metric] for label, run in causal.items() if run.within_limits}
-    outside = sorted(label for label, run in causal.items() if not run.within_limits)
+    laws = {label: run for label, run in result.causal.items() if label != "Passive"}
+    within = {label: run.metrics[metric] for label, run in laws.items() if run.within_limits}
+    outside = sorted(label for label, run in laws.items() if not run.within_limits)
     violations = []
     if active is not None and active > optimum:
         violations.append(f"active bound {active:.5g} > optimum {optimum:.5g}")
     violations += [f"{label} {value:.5g} < optimum {optimum:.5g}" for label, value in within.items() if value < optimum]
-    best = min(((value, label) for label, value in within.items()), default=None)
+    best = min(((value, label) for label, value in within.items() if label != MPC_LABEL), default=None)
     return {"holds": not violations, "best_causal": None if best is None else (best[1], best[0]),
             "violations": violations, "outside_limits": outside}
 
@@ -155,10 +164,11 @@ def add_report_section(report: Any, bounds: list[ScenarioBound]) -> None:
         for label, values in b.metrics.items():
             if label == "Passive":
                 continue
+            shown = WARM_START_DISPLAY.get(label, label) if label not in b.scenario_labels else label
             values = r.problem.with_metric(values)
             within = r.causal[label].within_limits if label in r.causal else None
             fractions = [_fraction(passive[m], optimum[m], values[m]) for m in names]
-            table.append((label, f"{values[r.metric]:.4g}", *(f"{100 * f:.0f} %" for f in fractions),
+            table.append((shown, f"{values[r.metric]:.4g}", *(f"{100 * f:.0f} %" for f in fractions),
                           f"{1e3 * values['max_travel']:.1f}", {True: "yes", False: "no", None: "-"}[within]))
             ranked.append((fractions[0], label, within))
         section.table(("controller", r.metric, *(f"{m} fraction" for m in names), "max travel [mm]",
@@ -169,8 +179,8 @@ def add_report_section(report: Any, bounds: list[ScenarioBound]) -> None:
         ranked.sort(reverse=True)
         best = ranked[0]
         mpc = next((f for f, label, _ in ranked if label == MPC_LABEL), None)
-        causal_best = next(((f, label) for f, label, within in ranked
-                            if label != MPC_LABEL and within is not False), None)
+        causal_best = next(((f, WARM_START_DISPLAY.get(label, label) if label not in b.scenario_labels else label)
+                            for f, label, within in ranked if label != MPC_LABEL and within is not False), None)
         text = (f"{b.vehicle} on {b.road}: the optimum lowers {r.metric} from {r.passive.metrics[r.metric]:.3g} to "
                 f"{r.optimum:.3g} (active bound {'-' if r.active_bound is None else format(r.active_bound, '.3g')});"
                 f" closest law {best[1]} with {100 * best[0]:.0f} % of the achievable improvement; order "
