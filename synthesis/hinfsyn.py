@@ -57,8 +57,10 @@ class HinfResult:
         loop is stable and ``certified_norm <= gamma * (1 + tol)``, checked
         independently of the solver.
     gamma_opt : float or None
-        Minimum of the LMI (the best level of any full-order controller, to
-        solver accuracy); None with a target gamma. For riccati, slycot's gamma.
+        The best level of any full-order controller: from the Riccati gamma
+        iteration (regular plants with D11 = 0, to 1e-6 relative, from above)
+        or the minimum of the LMI (to solver accuracy); None with a target
+        gamma. For ``method="riccati"``, slycot's gamma.
     closed_loop : control.StateSpace
         ``lft(P, K)``, inputs w, outputs z.
     certified_norm : float
@@ -148,7 +150,7 @@ def _named(P, K, nmeas, ncon):
 @single_blas_thread
 def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_region=None,
             time_limit=None, solver_options=None, tol=1e-3, formulation="auto",
-            cap_factor=1.0, scale=True, rank_tol=1e-8):
+            cap_factor=1.0, scale=True, rank_tol=1e-8, min_gamma="auto"):
     """H-infinity synthesis of a full-order controller, with a certificate.
 
     Parameters
@@ -195,6 +197,11 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
         Scale states, u and y before solving (exactly undone).
     rank_tol : float
         Relative tolerance of the PBH and zero tests in `synthesis.checks`.
+    min_gamma : {"auto", "lmi", "riccati"}
+        How ``gamma_opt`` is found (`synthesis.lmi.solve_lmi`): "auto" uses
+        the Riccati gamma iteration on regular plants with ``D11 = 0`` (exact
+        and fast; the margin solve at ``(1 + backoff) gamma_opt`` confirms it)
+        and the minimum-gamma LMI otherwise.
 
     Returns
     -------
@@ -237,14 +244,16 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
                    solver_options=None if solver_options is None else
                    types.MappingProxyType(dict(solver_options)),
                    tol=tol, formulation=formulation, cap_factor=cap_factor, scale=scale,
-                   rank_tol=rank_tol)
+                   rank_tol=rank_tol, min_gamma=min_gamma)
     data = partition_plant(P, nmeas, ncon)
     if method == "riccati":
         given = dict(gamma=gamma, backoff=backoff, pole_region=pole_region,
                      time_limit=time_limit, solver_options=solver_options,
-                     formulation=formulation, cap_factor=cap_factor, scale=scale)
+                     formulation=formulation, cap_factor=cap_factor, scale=scale,
+                     min_gamma=min_gamma)
         lmi_only = dict(gamma=None, backoff=0.01, pole_region=None, time_limit=None,
-                        solver_options=None, formulation="auto", cap_factor=1.0, scale=True)
+                        solver_options=None, formulation="auto", cap_factor=1.0, scale=True,
+                        min_gamma="auto")
         for name, default in lmi_only.items():
             if given[name] != default:
                 raise ValueError(f"option {name}={given[name]!r} does not apply to "
@@ -265,13 +274,14 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
         design = solve_lmi(data, nmeas, ncon, gamma=gamma, backoff=backoff,
                            pole_region=pole_region, cap_factor=cap_factor,
                            formulation=formulation, scale=scale,
-                           solver_options=solver_options, time_limit=time_limit)
+                           solver_options=solver_options, time_limit=time_limit,
+                           min_gamma=min_gamma)
         # status of the solve K was reconstructed from (solve_lmi warned if inaccurate)
         inaccurate = design.solution.stats.status != "optimal"
         K = design.K
         level, gamma_opt = design.gamma, design.gamma_opt
         solves = design.solves
-        solver = solves[0].solver
+        solver = design.solution.stats.solver
         solve_time = float(sum(s.solve_time for s in solves))
         compile_time = float(sum(s.build_time + s.compile_time for s in solves))
         its = [s.iterations for s in solves]

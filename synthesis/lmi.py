@@ -81,6 +81,7 @@ per block and certify the assembled controller on the full plant.
 from __future__ import annotations
 
 import math
+import threading
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -335,6 +336,9 @@ class LmiDesign:
         those the final solves ran in (the balanced coordinates of the first
         minimum-gamma solution, see `balance_coupling`); None if none was
         applied. ``solution`` and ``conditioning`` are in these coordinates.
+    gamma_opt_method : {"lmi", "riccati"} or None
+        How ``gamma_opt`` was found (see `solve_lmi`'s ``min_gamma``); None
+        with a target gamma.
     """
 
     K: control.StateSpace
@@ -346,6 +350,7 @@ class LmiDesign:
     scaling: Scaling
     formulation: str
     balancing: np.ndarray | None = None
+    gamma_opt_method: str | None = None
 
 
 # --------------------------------------------------------------------------
@@ -469,8 +474,10 @@ _CLARABEL_KEYS = None
 #: ("AlmostSolved"), e.g. 39 iterations where 20 reach gap 1e-7. The
 #: minimum-gamma solve keeps the defaults: relaxed, its gamma_opt moved up by
 #: 1.3e-4 relative on a 16-state benchmark (the infimum is approached with
-#: ||X|| -> inf), for 20 % fewer iterations. User solver_options override.
-_RELAXED_SETTINGS = {"tol_gap_rel": 1e-6, "tol_feas": 1e-7}
+#: ||X|| -> inf), for 20 % fewer iterations. The gap tolerance 1e-4 (mu to ~1e-4)
+#: saves a further ~20 % of the iterations on the 6-axle halves (mu moved by 1e-3
+#: relative); feasibility keeps 1e-7. User solver_options override.
+_RELAXED_SETTINGS = {"tol_gap_rel": 1e-4, "tol_gap_abs": 1e-6, "tol_feas": 1e-7}
 
 
 def clarabel_settings(solver_options: Mapping | None, time_limit: float | None) -> dict:
@@ -538,7 +545,20 @@ def _lmi_constraints(d: PlantPartition, v: _Vars, formulation: str,
     if formulation == "reduced":
         wy = [j for j in range(nw) if np.any(B1[:, j])]
         zx = [i for i in range(nz) if np.any(C1[i, :])]
-        if isinstance(Dh, np.ndarray) and not np.any(Dh) and not np.any(D11) and wy and zx:
+        if isinstance(Dh, np.ndarray) and not np.any(Dh) and not np.any(D11) \
+                and isinstance(g, Real) and g > strictness:
+            # Dcl = 0 and a fixed level (margin solves): the w block of LY (B_Y = B1) and
+            # the z block of LX (C_X = C1) are constants, so their Schur complements are
+            # exact and linear: [[M, B], [B', -g I]] <= -s I  <=>  M + B B' / (g - s) <= -s I.
+            # Cones n + nz and n + nw instead of n + nw + nz (6-axle halves: 45, 43
+            # instead of 51, 57), and the interior-point cost goes with (side)^6.
+            r = 1.0 / (g - strictness)
+            LY = cp.bmat([[HY + r * (B1 @ B1.T), Z((n, nz))],
+                          [2 * CY, -gz]])
+            LX = cp.bmat([[HX + r * (C1.T @ C1), Z((n, nw))],
+                          [2 * BX.T, -gw]])
+            sizes = [n + nz, n + nw]
+        elif isinstance(Dh, np.ndarray) and not np.any(Dh) and not np.any(D11) and wy and zx:
             # Dcl = 0: a w column with B1 = 0 (a sensor noise) is a lone -gamma I block
             # of LY, a z row with C1 = 0 (a control-force weight) one of LX: dropped
             LY = cp.bmat([[HY, Z((n, len(wy))), Z((n, nz))],
@@ -636,13 +656,26 @@ def _coupling(v: _Vars, n: int):
     return cp.bmat([[v.Y, I], [I, v.X]])
 
 
+#: cvxpy is not thread-safe (cvxpy issue #1021; e.g. its expression ids come from an
+#: unlocked global counter): every cvxpy call -- building expressions, canonicalization,
+#: unpacking -- holds this lock. Clarabel's own solve releases the GIL (measured: a Python
+#: loop keeps running during a solve), so it runs outside the lock and two LMIs solve
+#: concurrently in two threads (`synthesis.symmetry.hinfsyn_mirror(parallel=True)`).
+CVXPY_LOCK = threading.RLock()
+
+
 def _solve(problem: cp.Problem, v: _Vars, settings: dict, stage: str, formulation: str,
            build_time: float, t_start: float) -> SolveStats:
     def run(opts):
-        with warnings.catch_warnings():
+        # problem.solve() split into its documented steps (cvxpy's Problem.get_problem_data)
+        # so that only the Clarabel call runs without the lock
+        with CVXPY_LOCK:
+            data, chain, inverse = problem.get_problem_data(cp.CLARABEL, solver_opts=opts)
+        raw = chain.solve_via_data(problem, data, False, False, opts)
+        with CVXPY_LOCK, warnings.catch_warnings():
             # cvxpy's generic "may be inaccurate" warning: reported by _raise_for_status
             warnings.filterwarnings("ignore", message="Solution may be inaccurate")
-            problem.solve(solver=cp.CLARABEL, **opts)
+            problem.unpack_results(raw, chain, inverse)
 
     try:
         run(settings)
@@ -870,23 +903,25 @@ def solve_min_gamma(d: PlantPartition, *, region: PoleRegion | None = None,
     elif region is not None:
         raise ValueError("formulation='projected' cannot impose pole_region")
     t0 = time.perf_counter()
-    gamma = cp.Variable(name="gamma")
-    if formulation == "projected":
-        n = d.n
-        v = _Vars(X=cp.Variable((n, n), symmetric=True, name="X"),
-                  Y=cp.Variable((n, n), symmetric=True, name="Y"),
-                  Bhat=None, Chat=None, Dhat=None, Ahat=None, gamma=gamma)
-        cons = _projected_constraints(d, v)
-    else:
-        v = _new_vars(d, formulation, gamma)
-        cons = _lmi_constraints(d, v, formulation, region)
-    cons.append(_coupling(v, d.n) >> 0)
-    v.psd_sizes.append(2 * d.n)
-    problem = cp.Problem(cp.Minimize(gamma), cons)
+    with CVXPY_LOCK:
+        gamma = cp.Variable(name="gamma")
+        if formulation == "projected":
+            n = d.n
+            v = _Vars(X=cp.Variable((n, n), symmetric=True, name="X"),
+                      Y=cp.Variable((n, n), symmetric=True, name="Y"),
+                      Bhat=None, Chat=None, Dhat=None, Ahat=None, gamma=gamma)
+            cons = _projected_constraints(d, v)
+        else:
+            v = _new_vars(d, formulation, gamma)
+            cons = _lmi_constraints(d, v, formulation, region)
+        cons.append(_coupling(v, d.n) >> 0)
+        v.psd_sizes.append(2 * d.n)
+        problem = cp.Problem(cp.Minimize(gamma), cons)
     build = time.perf_counter() - t0
     stats = _solve(problem, v, settings, "min_gamma", formulation, build, t0)
     _raise_for_status(stats, settings, "minimum-gamma solve", warn=warn_inaccurate)
-    return _values(d, v, float(gamma.value), formulation, stats)
+    with CVXPY_LOCK:
+        return _values(d, v, float(gamma.value), formulation, stats)
 
 
 def solve_max_margin(d: PlantPartition, gamma: float, cap: float, *,
@@ -904,21 +939,23 @@ def solve_max_margin(d: PlantPartition, gamma: float, cap: float, *,
     settings = {**_RELAXED_SETTINGS, **({} if settings is None else settings)}
     formulation = _choose_formulation(formulation, region)
     t0 = time.perf_counter()
-    mu = cp.Variable(name="mu")
-    v = _new_vars(d, formulation, float(gamma))
-    cons = _lmi_constraints(d, v, formulation, region, strictness)
-    I = np.eye(d.n)
-    cons.append(_coupling(v, d.n) >> mu * np.eye(2 * d.n))
-    v.psd_sizes.append(2 * d.n)
-    # spectral caps (two n-cones); a trace cap (linear) was measured to give a
-    # 2-6x larger ||K|| for no reliable speed gain
-    cons += [v.X << cap * I, v.Y << cap * I]
-    v.psd_sizes += [d.n, d.n]
-    problem = cp.Problem(cp.Maximize(mu), cons)
+    with CVXPY_LOCK:
+        mu = cp.Variable(name="mu")
+        v = _new_vars(d, formulation, float(gamma))
+        cons = _lmi_constraints(d, v, formulation, region, strictness)
+        I = np.eye(d.n)
+        cons.append(_coupling(v, d.n) >> mu * np.eye(2 * d.n))
+        v.psd_sizes.append(2 * d.n)
+        # spectral caps (two n-cones); a trace cap (linear) was measured to give a
+        # 2-6x larger ||K|| for no reliable speed gain
+        cons += [v.X << cap * I, v.Y << cap * I]
+        v.psd_sizes += [d.n, d.n]
+        problem = cp.Problem(cp.Maximize(mu), cons)
     build = time.perf_counter() - t0
     stats = _solve(problem, v, settings, "max_margin", formulation, build, t0)
     _raise_for_status(stats, settings, f"coupling-margin solve at gamma={gamma:.6g}")
-    sol = _values(d, v, float(gamma), formulation, stats)
+    with CVXPY_LOCK:
+        sol = _values(d, v, float(gamma), formulation, stats)
     # mu is free, so the problem is always feasible: a level that no positive
     # definite closed-loop Lyapunov matrix reaches shows up as mu <= 0
     if not mu.value > 1e-10 * max(1.0, cap):
@@ -1042,7 +1079,7 @@ def solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
               backoff: float = 0.01, pole_region=None, cap_factor: float = 1.0,
               formulation: str = "auto", scale: bool = True,
               solver_options: Mapping | None = None,
-              time_limit: float | None = None) -> LmiDesign:
+              time_limit: float | None = None, min_gamma: str = "auto") -> LmiDesign:
     """LMI synthesis and reconstruction of a full-order controller (no certificate).
 
     Parameters
@@ -1077,6 +1114,17 @@ def solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
         Clarabel settings (names checked).
     time_limit : float, optional
         Seconds, passed to Clarabel's ``time_limit`` for each solve.
+    min_gamma : {"auto", "lmi", "riccati"}
+        How ``gamma_opt`` is found (with ``backoff > 0`` and no target gamma).
+        "lmi": the minimum-gamma LMI solve. "riccati": the Riccati gamma
+        iteration of `synthesis.gamma_iteration` (regular plants with
+        ``D11 = 0`` only, no pole region, formulation "auto"/"reduced"), then
+        the coupling-margin solve at ``(1 + backoff) gamma_opt`` directly,
+        with ``||X||, ||Y||`` capped at ``cap_factor * RICCATI_CAP_FACTOR``
+        times the smallest size any LMI-feasible pair has at the optimum
+        (`synthesis.gamma_iteration.RiccatiTest.lmi_size`; raised 8x, twice,
+        if infeasible). "auto": "riccati" where it applies, falling back to
+        "lmi" if its margin solves fail.
 
     Returns
     -------
@@ -1102,6 +1150,8 @@ def solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
             raise ValueError(f"backoff={backoff!r} does not apply with a target gamma (the "
                              f"controller is designed at gamma={gamma!r} directly)")
     formulation_option = formulation
+    if min_gamma not in ("auto", "lmi", "riccati"):
+        raise ValueError(f"min_gamma must be 'auto', 'lmi' or 'riccati', got {min_gamma!r}")
     formulation = _choose_formulation(formulation, region)
     if formulation_option == "projected" and gamma is None and backoff == 0:
         raise ValueError("formulation='projected' has no controller variables: it needs "
@@ -1140,7 +1190,14 @@ def solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
                 f"infeasible: {exc}") from exc
 
     balancing = None
-    if gamma is None:
+    riccati = None
+    if gamma is None and min_gamma != "lmi":
+        riccati = _riccati_margin(d0, backoff, cap_factor, region, formulation_option,
+                                  margin_solve, forced=min_gamma == "riccati")
+    if riccati is not None:
+        gamma_opt, level, sol, ric_stats = riccati
+        solves += [ric_stats, sol.stats]
+    elif gamma is None:
         min_formulation = _min_gamma_formulation(formulation_option, region,
                                                  need_controller=backoff == 0)
         try:
@@ -1287,7 +1344,82 @@ def solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
     K, cond = finish_controller(d0, ds, sc, sol)
     return LmiDesign(K=K, gamma=float(level), gamma_opt=gamma_opt, solution=sol,
                      solves=tuple(solves), conditioning=cond, scaling=sc,
-                     formulation=formulation, balancing=balancing)
+                     formulation=formulation, balancing=balancing,
+                     gamma_opt_method="riccati" if riccati is not None else
+                     ("lmi" if gamma_opt is not None else None))
+
+
+#: Cap of the margin solve after a Riccati gamma_opt, relative to the smallest
+#: ``max(||X||, ||Y||)`` of any LMI-feasible pair at the optimum
+#: (`synthesis.gamma_iteration.RiccatiTest.lmi_size`; the "lmi" route's cap is the size
+#: of its minimum-gamma solution, 2.3-2.7x that bound on the quarter car and the 6-axle
+#: halves). Chosen against the "lmi" route's controllers on the shipped designs
+#: (quarter_car, _tuned, _tuned_direct, six_axle): smaller factors lower mu and raise the
+#: fastest controller pole of quarter_car_tuned_direct (2.5x: 640 rad/s against 144),
+#: larger ones raise the 6-axle's ||K|| and fastest pole (4x: 4.7e4 and 272 rad/s
+#: against 2.8e4 and 196); at 3.2x the fastest poles are 174-267 rad/s (the "lmi"
+#: route: 144-234) and ||K|| within 0.97-1.16x of the "lmi" route's.
+RICCATI_CAP_FACTOR = 3.2
+
+
+def _riccati_margin(d0: PlantPartition, backoff: float, cap_factor: float, region,
+                    formulation: str, margin_solve, forced: bool):
+    """``(gamma_opt, level, solution, stats)`` of the Riccati route (see `solve_lmi`'s
+    ``min_gamma``), or None where it does not apply or its margin solve fails
+    (``forced``: raise instead)."""
+    from .gamma_iteration import riccati_applicable, riccati_gamma_opt, riccati_test
+
+    why = None
+    if region is not None:
+        why = "a pole region needs the LMI route"
+    elif formulation not in ("auto", "reduced"):
+        why = f"formulation={formulation!r} needs the LMI route"
+    elif not backoff > 0:
+        why = "backoff=0 takes the controller of the minimum-gamma LMI solve"
+    elif not riccati_applicable(d0):
+        why = "the plant is not regular with D11 = 0"
+    if why is not None:
+        if forced:
+            raise ValueError(f"min_gamma='riccati' does not apply: {why}")
+        return None
+    t0 = time.perf_counter()
+    iteration = riccati_gamma_opt(d0, start=_open_loop_size(d0))
+    if iteration is None:
+        if forced:
+            raise NumericalError("min_gamma='riccati': the Riccati gamma iteration found no "
+                                 "feasible level")
+        return None
+    level = (1.0 + backoff) * iteration.gamma
+    # the size a pair needs at the optimum itself (the cap of the "lmi" route is the size of
+    # the minimum-gamma solution), or at the level if that is larger
+    size = max(iteration.best.lmi_size(), riccati_test(d0, level).lmi_size())
+    elapsed = time.perf_counter() - t0
+    stats = SolveStats(stage="min_gamma", formulation="riccati", solver="riccati", status="optimal",
+                       build_time=0.0, compile_time=0.0, solve_time=elapsed, wall_time=elapsed,
+                       iterations=0, n_variables=0, psd_sizes=())
+    if not math.isfinite(size):
+        if forced:
+            raise NumericalError(f"min_gamma='riccati': no Riccati solution at the back-off "
+                                 f"level {level:.6g}")
+        return None
+    # size is a lower bound of what a feasible pair needs, not an estimate: a plant may
+    # need 50x more (a random 4-state plant: lower bound 2.1, the minimum-gamma LMI
+    # solution 426), so the cap rises by 8x twice before the LMI route takes over
+    sol, error = None, None
+    for k in range(3):
+        cap = cap_factor * RICCATI_CAP_FACTOR * 8.0 ** k * max(size, 1.0)
+        try:
+            sol = margin_solve(level, cap, fallback=False)
+            break
+        except SolverTimeLimitError:
+            raise
+        except (InfeasibleError, NumericalError) as exc:
+            error = exc
+    if sol is None:
+        if forced:
+            raise error
+        return None
+    return iteration.gamma, level, sol, stats
 
 
 def _balanced_resolve(d: PlantPartition, opt: LmiSolution, region, settings: dict,

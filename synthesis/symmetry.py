@@ -877,6 +877,48 @@ def _worker_context():
     return multiprocessing.get_context("spawn")
 
 
+def _solve_halves_threaded(halves, lmi_options: Mapping, rank_tol: float):
+    """Both halves at once, the larger in a second thread (see `synthesis.lmi.CVXPY_LOCK`:
+    cvxpy work is serialized, the Clarabel solves overlap). One Clarabel thread per half.
+
+    The warnings module is not thread-safe, so the halves do not record their warnings
+    themselves: one ``catch_warnings`` around both collects them.
+    """
+    import threading
+
+    solver_options = dict(lmi_options.get("solver_options") or {})
+    solver_options.setdefault("max_threads", 1)
+    lmi_options = {**lmi_options, "solver_options": solver_options}
+    big = int(np.argmax([half.P.nstates for half in halves]))
+    outcome: dict[int, tuple] = {}
+
+    def solve(index: int) -> None:
+        half = halves[index]
+        try:
+            outcome[index] = ("ok", _solve_half(half, lmi_options, rank_tol))
+        except (ArithmeticError, RuntimeError) as error:
+            wrapped = type(error)(f"{half.name} half ({half.P.nstates} states, {half.ncon} controls, "
+                                  f"{half.nmeas} measurements): {error}")
+            outcome[index] = ("error", wrapped, error)
+        except BaseException as error:  # re-raised in the caller's thread
+            outcome[index] = ("error", error, None)
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        worker = threading.Thread(target=solve, args=(big,), name=f"hinfsyn_mirror {halves[big].name} half",
+                                  daemon=True)
+        worker.start()
+        try:
+            solve(1 - big)
+        finally:
+            worker.join()
+    for index in (1 - big, big):
+        if outcome[index][0] == "error":
+            _, error, cause = outcome[index]
+            raise error from cause
+    return [outcome[0][1], outcome[1][1]], [(str(w.message), w.category) for w in caught]
+
+
 def _solve_halves(split: MirrorSplit, lmi_options: Mapping, rank_tol: float, parallel: bool,
                   worker_timeout: float, target=None):
     """Both halves' designs and their warnings; with ``parallel`` the larger half in a worker process.
@@ -890,10 +932,12 @@ def _solve_halves(split: MirrorSplit, lmi_options: Mapping, rank_tol: float, par
     import os
 
     halves = split.halves
-    use_worker = parallel and (os.cpu_count() or 1) >= 2
+    use_worker = bool(parallel) and (os.cpu_count() or 1) >= 2
     if not use_worker:
         results = [_solve_half_recorded(half, lmi_options, rank_tol) for half in halves]
         return [design for design, _ in results], [w for _, caught in results for w in caught]
+    if parallel != "process":
+        return _solve_halves_threaded(halves, lmi_options, rank_tol)
 
     # One Clarabel thread per half, one half per core (unless the caller chose otherwise).
     solver_options = dict(lmi_options.get("solver_options") or {})
@@ -950,7 +994,7 @@ def hinfsyn_mirror(P, nmeas: int, ncon: int, *, gamma: float | None = None, back
                    pole_region=None, time_limit: float | None = None, solver_options: Mapping | None = None,
                    tol: float = 1e-3, formulation: str = "auto", cap_factor: float = 1.0, scale: bool = True,
                    rank_tol: float = 1e-8, symmetry_tol: float = 1e-9, parallel: bool = False,
-                   worker_timeout: float = 1800.0, plant=None) -> MirrorDesign:
+                   worker_timeout: float = 1800.0, plant=None, min_gamma: str = "auto") -> MirrorDesign:
     """H-infinity synthesis of a mirror-symmetric plant by its two halves, certified on the full plant.
 
     The options are those of `synthesis.hinfsyn` with ``method="lmi"``; each
@@ -965,27 +1009,30 @@ def hinfsyn_mirror(P, nmeas: int, ncon: int, *, gamma: float | None = None, back
         Generalized plant, mirror symmetric (see `split_mirror`).
     nmeas, ncon : int
         Its partition.
-    gamma, backoff, pole_region, time_limit, solver_options, tol, formulation, cap_factor, scale, rank_tol
+    gamma, backoff, pole_region, time_limit, solver_options, tol, formulation, cap_factor, scale, rank_tol, min_gamma
         As in `synthesis.hinfsyn`.
     symmetry_tol : float
         Tolerance of the symmetry test (`split_mirror`'s ``tol``).
-    parallel : bool
-        False (default): solve the halves one after the other. True: solve
-        them at the same time, the larger one in a worker process started by
-        ``spawn``, never ``fork`` (forking after Clarabel / OpenBLAS / CasADi
-        threads have started can deadlock the child), on at least 2 CPUs
-        (else serially). The half's matrices and names are pickled to the
-        worker (StateSpace objects do not pickle); each half's Clarabel runs on one
-        thread unless ``solver_options`` sets ``max_threads``. Like every
-        spawn-based multiprocessing, a script calling it with
-        ``parallel=True`` needs an ``if __name__ == "__main__":`` guard.
-        Measured on the shipped 6-axle design (``synthesize``, 2 shared
-        cores): 19.8-21.2 s serial, 12.7-13.6 s parallel (the worker's start-up,
-        a fresh interpreter importing numpy / cvxpy / control, is ~2 s).
+    parallel : bool or {"thread", "process"}
+        False (default): solve the halves one after the other. True or
+        "thread": at the same time, the larger one in a second thread (cvxpy
+        calls serialized by `synthesis.lmi.CVXPY_LOCK`, the Clarabel solves,
+        which release the GIL, overlapping; no start-up cost). "process": the
+        larger one in a worker process started by ``spawn``, never ``fork``
+        (forking after Clarabel / OpenBLAS / CasADi threads have started can
+        deadlock the child); the half's matrices and names are pickled to it
+        (StateSpace objects do not pickle); a fresh interpreter importing numpy,
+        cvxpy and control costs ~2 s, and a script using it needs an
+        ``if __name__ == "__main__":`` guard. Either way only on at least 2
+        CPUs (else serially), and each half's Clarabel runs on one thread
+        unless ``solver_options`` sets ``max_threads``. Times: ``semiactive
+        bench synth``.
     worker_timeout : float
-        [s] With ``parallel=True``: the worker is terminated and a
+        [s] With ``parallel="process"``: the worker is terminated and a
         ``RuntimeError`` raised if it has not answered this long after its
-        start (a dead worker is reported as soon as it exits).
+        start (a dead worker is reported as soon as it exits). A thread
+        cannot be terminated: with ``"thread"`` Clarabel's own ``time_limit``
+        bounds each solve.
     plant : object, optional
         The physical plant, to name the cause if P is not symmetric.
 
@@ -1009,15 +1056,16 @@ def hinfsyn_mirror(P, nmeas: int, ncon: int, *, gamma: float | None = None, back
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
                 math.isfinite(value) and value >= 0):
             raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-    for name, value in (("scale", scale), ("parallel", parallel)):
-        if not isinstance(value, bool):
-            raise ValueError(f"{name} must be True or False, got {value!r}")
+    if not isinstance(scale, bool):
+        raise ValueError(f"scale must be True or False, got {scale!r}")
+    if not (isinstance(parallel, bool) or parallel in ("thread", "process")):
+        raise ValueError(f"parallel must be True, False, 'thread' or 'process', got {parallel!r}")
     if isinstance(worker_timeout, bool) or not isinstance(worker_timeout, (int, float)) or not (
             math.isfinite(worker_timeout) and worker_timeout > 0):
         raise ValueError(f"worker_timeout must be a finite number of seconds > 0, got {worker_timeout!r}")
     lmi_options = dict(gamma=gamma, backoff=backoff, pole_region=pole_region, cap_factor=cap_factor,
                        formulation=formulation, scale=scale, solver_options=solver_options,
-                       time_limit=time_limit)
+                       time_limit=time_limit, min_gamma=min_gamma)
     split = split_mirror(P, nmeas, ncon, tol=symmetry_tol, plant=plant)
     split_time = time.perf_counter() - t0
 
@@ -1069,7 +1117,7 @@ def _synthesize(P, nmeas, ncon, split, split_time, t0, lmi_options, gamma, tol, 
     result = HinfResult(
         K=K, gamma=float(level), gamma_opt=gamma_opt, closed_loop=CL, certified_norm=certificate.norm,
         certificate=certificate, status="optimal_inaccurate" if inaccurate else "optimal", method="lmi",
-        solver=solves[0].solver if solves else "none",
+        solver=solves[-1].solver if solves else "none",
         solve_time=float(sum(s.solve_time for s in solves)),
         compile_time=float(sum(s.build_time + s.compile_time for s in solves)),
         wall_time=time.perf_counter() - t0,

@@ -176,6 +176,8 @@ def test_bad_arguments_raise_value_error(two_axle):
         split_mirror(two_axle.P, two_axle.nmeas, two_axle.ncon, tol=0)
     with pytest.raises(ValueError, match="parallel"):
         hinfsyn_mirror(two_axle.P, two_axle.nmeas, two_axle.ncon, parallel="yes")
+    with pytest.raises(ValueError, match="parallel"):
+        hinfsyn_mirror(two_axle.P, two_axle.nmeas, two_axle.ncon, parallel=1)
     with pytest.raises(ValueError, match="worker_timeout"):
         hinfsyn_mirror(two_axle.P, two_axle.nmeas, two_axle.ncon, parallel=True, worker_timeout=0)
     with pytest.raises(ValueError, match="nmeas"):
@@ -234,12 +236,14 @@ def test_serial_and_parallel_solves_agree(two_axle, mirror_design):
     import inspect
     import multiprocessing
 
-    # serial is the default (the fixture); the parallel worker is spawned, not forked
+    # serial is the default (the fixture); True solves the larger half in a second thread,
+    # "process" in a spawned (not forked) worker: the same numbers either way
     assert inspect.signature(hinfsyn_mirror).parameters["parallel"].default is False
-    parallel = hinfsyn_mirror(two_axle.P, two_axle.nmeas, two_axle.ncon, parallel=True)
-    assert parallel.result.gamma == pytest.approx(mirror_design.result.gamma, rel=1e-9)
-    assert parallel.result.certified_norm == pytest.approx(mirror_design.result.certified_norm, rel=1e-9)
-    assert not multiprocessing.active_children()
+    for mode in (True, "process"):
+        parallel = hinfsyn_mirror(two_axle.P, two_axle.nmeas, two_axle.ncon, parallel=mode)
+        assert parallel.result.gamma == pytest.approx(mirror_design.result.gamma, rel=1e-9)
+        assert parallel.result.certified_norm == pytest.approx(mirror_design.result.certified_norm, rel=1e-9)
+        assert not multiprocessing.active_children()
 
 
 def _hanging_worker(connection, *args):
@@ -265,11 +269,11 @@ def test_a_hanging_or_dead_worker_is_reported_and_reaped(split):
     if (os.cpu_count() or 1) < 2:
         pytest.skip("the worker runs only with 2 CPUs")
     with pytest.raises(RuntimeError, match=r"no answer within worker_timeout=1 s"):
-        _solve_halves(split, options, 1e-8, True, 1.0, target=_hanging_worker)
+        _solve_halves(split, options, 1e-8, "process", 1.0, target=_hanging_worker)
     assert not multiprocessing.active_children()
     # os._exit(connection, half, ...) raises TypeError in the worker, which exits with status 1
     with pytest.raises(RuntimeError, match=r"died without an answer \(exit code 1\)"):
-        _solve_halves(split, options, 1e-8, True, 600.0, target=os._exit)
+        _solve_halves(split, options, 1e-8, "process", 600.0, target=os._exit)
     assert not multiprocessing.active_children()
 
 
@@ -330,7 +334,8 @@ def test_a_failing_half_is_named_and_the_worker_is_reaped(two_axle, mirror_desig
     # Below the optimum no controller exists: the half that fails first is named (Clarabel reports
     # this plant's infeasible margin problem as a numerical failure, hence SynthesisError).
     target = 0.5 * min(mirror_design.symmetric.gamma_opt, mirror_design.antisymmetric.gamma_opt)
-    with pytest.raises(SynthesisError, match=r"(symmetric|antisymmetric) half \(\d+ states"):
-        hinfsyn_mirror(two_axle.P, two_axle.nmeas, two_axle.ncon, gamma=target, parallel=True)
+    for mode in (True, "process"):
+        with pytest.raises(SynthesisError, match=r"(symmetric|antisymmetric) half \(\d+ states"):
+            hinfsyn_mirror(two_axle.P, two_axle.nmeas, two_axle.ncon, gamma=target, parallel=mode)
     import multiprocessing
     assert not multiprocessing.active_children()

@@ -24,6 +24,10 @@ run; the targets are checked with PASS/FAIL:
   its H2 norm (road -> comfort output) <= the H-inf design's, its H-inf norm
   <= the file's bound; `synthesis.h2syn` against slycot SB10HD.
 
+``--discrete`` runs instead `experiments.discrete_comparison` (the discrete-time
+design against Tustin of the continuous K in the semi-active loop, quarter car,
+1 kHz and 200 Hz).
+
 ``--random`` runs instead the seeded random-plant family of
 `experiments.benchmarks.synth_family` (classes regular, singular, D11 != 0,
 lightly damped, badly scaled, unstable; 2-24 states) and prints per class the
@@ -39,6 +43,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import control
+import numpy as np
 from threadpoolctl import threadpool_limits
 
 from synthesis import SynthesisError, SynthesisWarning, certify, hinfsyn
@@ -92,12 +97,36 @@ def slycot_peer(P, nmeas: int, ncon: int) -> PeerResult:
 
 def _timed(function: Callable[[], object], runs: int):
     """(best wall time, first wall time, last value) of ``runs`` >= 1 calls."""
-    times, value = [], None
+    best, first, _, value = _timed_cpu(function, runs)
+    return best, first, value
+
+
+def _timed_cpu(function: Callable[[], object], runs: int):
+    """(best wall time, first wall time, CPU time of the best run, last value) of ``runs`` >= 1
+    calls. CPU time (this process, all threads) does not grow with other users' load the way
+    wall time does: on a shared machine it is the better measure of the work done."""
+    times, cpus, value = [], [], None
     for _ in range(runs):
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         value = function()
         times.append(time.perf_counter() - start)
-    return min(times), times[0], value
+        cpus.append(time.process_time() - cpu)
+    best = int(np.argmin(times))
+    return times[best], times[0], cpus[best], value
+
+
+def _load_note() -> str:
+    """The 1-minute load average against the core count (wall times are only comparable on a
+    quiet machine)."""
+    import os
+
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        return ""
+    cores = os.cpu_count() or 1
+    quiet = "quiet" if load < 0.5 * cores else "LOADED: wall times are inflated, compare CPU times"
+    return f"load average {load:.1f} on {cores} cores ({quiet})"
 
 
 def _verdict(ok: bool) -> str:
@@ -117,19 +146,27 @@ def _random_section(print_fn) -> bool:
 
 def _quarter_car_section(repeats: int, print_fn) -> bool:
     path = shipped_design("quarter_car")
-    best, first, design = _timed(lambda: synthesize(path), repeats + 1)
+    best, first, cpu, design = _timed_cpu(lambda: synthesize(path), repeats + 1)
+    earlier, earlier_first, earlier_cpu, earlier_design = _timed_cpu(
+        lambda: synthesize(path, min_gamma="lmi"), repeats + 1)
     result = design.result
     generalized = design.generalized_plant
     peer = slycot_peer(generalized.P, generalized.nmeas, generalized.ncon)
     P = generalized.P
     print_fn(f"quarter car ({path.name}: P {P.nstates} states, {P.ninputs - generalized.ncon} w, "
              f"{P.noutputs - generalized.nmeas} z, {generalized.ncon} u, {generalized.nmeas} y); "
-             f"whole design = read + build P + LMI + certificate, best of {repeats + 1}:")
+             f"whole design = read + build P + LMI + certificate, best of {repeats + 1}; "
+             f"earlier = gamma_opt by the minimum-gamma LMI (min_gamma='lmi'); {_load_note()}:")
     _print_table(print_fn, [
         ("this toolkit (LMI)", best, first, result.gamma_opt, result.gamma, result.certified_norm,
-         result.certificate.certified),
+         result.certificate.certified, cpu, result.conditioning.controller_matrix_norm),
+        ("earlier (min-gamma LMI)", earlier, earlier_first, earlier_design.result.gamma_opt,
+         earlier_design.result.gamma, earlier_design.result.certified_norm,
+         earlier_design.result.certificate.certified, earlier_cpu,
+         earlier_design.result.conditioning.controller_matrix_norm),
         ("slycot SB10AD", peer.time, peer.time, math.nan, peer.gamma, peer.norm, peer.confirmed),
     ], peer.time)
+    print_fn(f"    vs earlier: {best / earlier:.2f}x the wall time, {cpu / earlier_cpu:.2f}x the CPU time")
     if peer.error:
         print_fn(f"    {peer.error}")
     ok = best <= QUARTER_CAR_SECONDS and result.certificate.certified
@@ -138,38 +175,47 @@ def _quarter_car_section(repeats: int, print_fn) -> bool:
     return ok
 
 
-def _six_axle_design(path, parallel: bool = False) -> tuple[MirrorDesign, object]:
+def _six_axle_design(path, parallel: bool = False, **options) -> tuple[MirrorDesign, object]:
     """The 6-axle design by its mirror split: (MirrorDesign, GeneralizedPlant).
 
-    ``parallel`` solves the two halves at once (the larger in a spawned worker).
+    ``parallel`` solves the two halves at once (the larger in a second thread).
     """
     spec = load_design(path)
     if getattr(spec, "structure", "mirror") == "mirror":
-        design = synthesize(path, parallel=parallel)
+        design = synthesize(path, parallel=parallel, **options)
         details = design.details if isinstance(getattr(design, "details", None), MirrorDesign) else None
         if details is not None:
             return details, design.generalized_plant
     generalized = build_generalized_plant(spec)
     return hinfsyn_mirror(generalized.P, generalized.nmeas, generalized.ncon, plant=generalized.plant,
-                          **{**spec.solver, "parallel": parallel}), generalized
+                          **{**spec.solver, "parallel": parallel, **options}), generalized
 
 
 def _six_axle_section(runs: int, full: bool, print_fn) -> bool:
     path = shipped_design("six_axle")
-    serial_elapsed, serial_first, (serial, _) = _timed(lambda: _six_axle_design(path), runs)
-    elapsed, first, (mirror, generalized) = _timed(lambda: _six_axle_design(path, parallel=True), runs)
+    serial_elapsed, serial_first, serial_cpu, (serial, _) = _timed_cpu(lambda: _six_axle_design(path), runs)
+    elapsed, first, cpu, (mirror, generalized) = _timed_cpu(lambda: _six_axle_design(path, parallel=True),
+                                                            runs)
+    old_elapsed, old_first, old_cpu, (old, _) = _timed_cpu(
+        lambda: _six_axle_design(path, min_gamma="lmi"), 1)
     result = mirror.result
     P = generalized.P
     peer = slycot_peer(P, generalized.nmeas, generalized.ncon)
     print_fn(f"6-axle vehicle ({path.name}: P {P.nstates} states, {P.ninputs - generalized.ncon} w, "
              f"{P.noutputs - generalized.nmeas} z, {generalized.ncon} u, {generalized.nmeas} y); "
              f"whole design = read + build P + mirror split + two LMIs (serial, the default, or "
-             f"parallel=True) + certificate of the assembled K on the full plant, best of {runs} "
-             f"(halves: last parallel run; the target is checked on the parallel time):")
+             f"parallel=True: two threads) + certificate of the assembled K on the full plant, best of "
+             f"{runs} (halves: last parallel run; the target is checked on the parallel time); earlier = "
+             f"gamma_opt by the minimum-gamma LMI (min_gamma='lmi'), serial, 1 run; {_load_note()}:")
     rows = [("this toolkit (mirror, serial)", serial_elapsed, serial_first, serial.result.gamma_opt,
-             serial.result.gamma, serial.result.certified_norm, serial.result.certificate.certified),
+             serial.result.gamma, serial.result.certified_norm, serial.result.certificate.certified,
+             serial_cpu, serial.result.conditioning.controller_matrix_norm),
             ("this toolkit (mirror, parallel)", elapsed, first, result.gamma_opt, result.gamma,
-             result.certified_norm, result.certificate.certified),
+             result.certified_norm, result.certificate.certified, cpu,
+             result.conditioning.controller_matrix_norm),
+            ("earlier (min-gamma LMI, serial)", old_elapsed, old_first, old.result.gamma_opt, old.result.gamma,
+             old.result.certified_norm, old.result.certificate.certified, old_cpu,
+             old.result.conditioning.controller_matrix_norm),
             ("slycot SB10AD", peer.time, peer.time, math.nan, peer.gamma, peer.norm, peer.confirmed)]
     full_result = None
     if full:
@@ -184,9 +230,12 @@ def _six_axle_section(runs: int, full: bool, print_fn) -> bool:
     _print_table(print_fn, rows, peer.time)
     if peer.error:
         print_fn(f"    {peer.error}")
+    print_fn(f"    vs earlier: serial {serial_elapsed / old_elapsed:.2f}x / parallel {elapsed / old_elapsed:.2f}x "
+             f"the wall time; serial {serial_cpu / old_cpu:.2f}x the CPU time")
     for half in (mirror.symmetric, mirror.antisymmetric):
         solves = half.design.solves if half.design is not None else ()
-        detail = ", ".join(f"{s.stage} {s.wall_time:.2f} s ({s.iterations} it, cones {list(s.psd_sizes)})"
+        detail = ", ".join(f"{s.stage} {s.formulation} {s.wall_time:.2f} s" +
+                           (f" ({s.iterations} it, cones {list(s.psd_sizes)})" if s.psd_sizes else "")
                            for s in solves)
         print_fn(f"    {half.half.name:<13} half: {half.half.P.nstates:>2} states, {half.half.ncon} u, "
                  f"{half.half.nmeas} y; gamma_opt {_fmt(half.gamma_opt)}, gamma {half.gamma:.6g}; "
@@ -280,18 +329,48 @@ def _fmt(value) -> str:
 
 
 def _print_table(print_fn, rows, peer_time: float) -> None:
-    print_fn(f"  {'method':<29}{'time [s]':>10}{'first [s]':>11}{'gamma_opt':>12}{'gamma':>12}"
-             f"{'CL norm':>12}{'confirmed':>11}{'time/slycot':>13}")
-    for label, best, first, gamma_opt, gamma, norm, confirmed in rows:
+    """Rows ``(label, best, first, gamma_opt, gamma, norm, confirmed[, cpu, ||K||])``."""
+    print_fn(f"  {'method':<32}{'time [s]':>10}{'first [s]':>11}{'CPU [s]':>9}{'gamma_opt':>12}{'gamma':>12}"
+             f"{'CL norm':>12}{'confirmed':>11}{'||K||':>10}{'time/slycot':>13}")
+    for row in rows:
+        label, best, first, gamma_opt, gamma, norm, confirmed = row[:7]
+        cpu, knorm = (row[7], row[8]) if len(row) > 7 else (math.nan, math.nan)
         ratio = best / peer_time if peer_time > 0 else math.inf
-        print_fn(f"  {label:<29}{best:>10.3f}{first:>11.3f}{_fmt(gamma_opt):>12}{_fmt(gamma):>12}"
-                 f"{_fmt(norm):>12}{'yes' if confirmed else 'NO':>11}{ratio:>12.2f}x")
+        print_fn(f"  {label:<32}{best:>10.3f}{first:>11.3f}{_fmt3(cpu):>9}{_fmt(gamma_opt):>12}{_fmt(gamma):>12}"
+                 f"{_fmt(norm):>12}{'yes' if confirmed else 'NO':>11}{_fmt3(knorm):>10}{ratio:>12.2f}x")
+
+
+def _fmt3(value) -> str:
+    return "-" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:.3g}"
+
+
+def _discrete_section(print_fn) -> bool:
+    """`experiments.discrete_comparison` on the shipped quarter car at 1 kHz and 200 Hz."""
+    from experiments.discrete_comparison import compare_discrete, format_comparison
+
+    start = time.perf_counter()
+    rows = compare_discrete("quarter_car", (1000.0, 200.0))
+    print_fn("discrete-time design (dhinfsyn on the ZOH-sampled P) vs Tustin of the continuous K, quarter car "
+             "(quarter_car.yaml), model-following scheme, paper damper, Figure 5 stand-in road, 5 s; "
+             "||lft(Pd,K)|| = discrete-time H-inf norm with the ZOH-sampled generalized plant:")
+    for line in format_comparison(rows).splitlines():
+        print_fn("  " + line)
+    print_fn(f"  ({time.perf_counter() - start:.1f} s; fastest pole of the continuous K "
+             f"{rows[0].fastest_pole_hz:.3g} Hz)")
+    ok = True
+    for rate in dict.fromkeys(r.rate_hz for r in rows):
+        t, d = (next(r for r in rows if r.rate_hz == rate and r.method == m) for m in ("tustin", "dhinfsyn"))
+        # the discrete design is optimal for the sampled problem: nothing beats its gamma_opt
+        ok &= t.discrete_norm >= d.discrete_gamma_opt * (1 - 1e-6) and d.discrete_norm <= t.discrete_norm
+    print_fn(f"  check: the discrete design's sampled-loop norm <= Tustin's, and Tustin's >= the discrete "
+             f"gamma_opt, at every rate -> {_verdict(ok)} (the ride metrics are reported, not judged)")
+    return ok
 
 
 def run(repeats: int = 3, full: bool = False, print_fn: Callable[[str], None] = print,
-        random: bool = False) -> bool:
+        random: bool = False, discrete: bool = False) -> bool:
     """Run the benchmark, print the report, return True if every target passes
-    (``random``: the random-plant family only)."""
+    (``random``: the random-plant family only; ``discrete``: the discrete-vs-Tustin comparison only)."""
     if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 0:
         raise ValueError(f"repeats must be a whole number >= 0, got {repeats!r}")
     print_fn("semiactive bench synth: H-infinity synthesis, this toolkit (cvxpy + Clarabel LMI, certified) "
@@ -300,8 +379,10 @@ def run(repeats: int = 3, full: bool = False, print_fn: Callable[[str], None] = 
     # slycot 2-4x and the certificate 25x slower; the mirror design uses the cores by processes.
     with threadpool_limits(limits=1, user_api="blas"), warnings.catch_warnings():
         warnings.simplefilter("ignore", SynthesisWarning)
-        if random:
-            passed = _family_section(print_fn)
+        if random or discrete:
+            passed = _family_section(print_fn) if random else True
+            if discrete:
+                passed &= _discrete_section(print_fn)
             print_fn(f"overall: {_verdict(passed)}")
             return passed
         passed = _random_section(print_fn)
@@ -315,4 +396,4 @@ def run(repeats: int = 3, full: bool = False, print_fn: Callable[[str], None] = 
 def main(args) -> bool:
     """Entry point of ``semiactive bench synth`` (``args.repeats`` warm repeats, ``args.full``)."""
     return run(repeats=args.repeats, full=bool(getattr(args, "full", False)),
-               random=bool(getattr(args, "random", False)))
+               random=bool(getattr(args, "random", False)), discrete=bool(getattr(args, "discrete", False)))

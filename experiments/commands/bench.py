@@ -70,6 +70,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                              "6-axle vehicle (each takes minutes)")
     parser.add_argument("--random", action="store_true",
                         help="synth: run the seeded random-plant family (6 classes, 2-24 states) instead")
+    parser.add_argument("--discrete", action="store_true",
+                        help="synth: compare the discrete-time design (dhinfsyn) with Tustin of the continuous K "
+                             "in the semi-active loop at 1 kHz and 200 Hz instead")
     parser.set_defaults(func=run)
     return parser
 
