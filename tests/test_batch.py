@@ -19,7 +19,7 @@ import pytest
 
 import controllers
 from experiments.harness import SimulationCase, SimulationDiverged, simulate
-from experiments.harness import batch
+from experiments.harness import batch, lanes
 from experiments.harness.batch import simulate_metrics
 from experiments.metrics import ride_metrics
 from plants import MultiAxleVehicle, QuarterCar
@@ -142,3 +142,66 @@ def test_a_road_seen_by_several_controllers_is_sampled_once(monkeypatch):
     cases = [SimulationCase(CAR, DAMPER, law, road(seed), duration=0.1) for seed in range(3) for law in laws]
     simulate_metrics(cases, jit=False)
     assert len(calls) == 3
+
+
+# -- the lane kernel (experiments.harness.lanes): SIMD across cases, one C call per thread ----------
+needs_compiler = pytest.mark.skipif(lanes.compiler() is None, reason="the lane kernel needs a C compiler")
+
+
+def _kernels_used():
+    return [entry.kernel is not None for entry in batch._FUNCTIONS.values()]
+
+
+@needs_compiler
+@pytest.mark.parametrize("law", ["passive", "add", "pdd", "sh_add", "skyhook_continuous"])
+def test_lanes_equal_case_by_case_and_the_casadi_batch(law):
+    """9 cases: two full groups of 4 lanes and one padded; the lanes compute CasADi's instructions in
+    CasADi's order with IEEE rounding, so they equal the CasADi batch (its SX virtual machine) exactly."""
+    controller = controllers.build(law, {}, CAR, DAMPER)
+    cases = [SimulationCase(CAR, DAMPER, controller, road(seed % 3, 8.0 + seed), duration=0.4) for seed in range(9)]
+    batch._FUNCTIONS.clear()
+    metrics = simulate_metrics(cases, backend="lanes")
+    assert _kernels_used() == [True]
+    assert_same(metrics, cases)
+    assert metrics == simulate_metrics(cases, jit=False, backend="casadi")
+
+
+@needs_compiler
+def test_lanes_hinf_lagged_variants_mixed_durations_and_threads():
+    """Plant and damper-lag variants, records of different lengths in one lane group (the shorter one's
+    road is held at its last sample and its metrics masked), two threads with a group each."""
+    lagged = SemiActiveDamper.paper(bandwidth_hz=20.0)
+    controller = controllers.build("hinf", {"design": "quarter_car"}, CAR, lagged)
+    variants = [dataclasses.replace(CAR, sprung_mass=2250.0 * f, tire_stiffness=5e5 / f) for f in (0.9, 1.0, 1.2)]
+    cases = [SimulationCase(variants[i % 3], SemiActiveDamper.paper(bandwidth_hz=(20.0, 35.0)[i % 2]), controller,
+                            road(i), duration=(0.3, 0.5)[i % 2]) for i in range(6)]
+    batch._FUNCTIONS.clear()
+    one = simulate_metrics(cases, backend="lanes")
+    assert _kernels_used() == [True]
+    assert_same(one, cases)
+    assert simulate_metrics(cases, backend="lanes", threads=2) == one
+    assert simulate_metrics(cases[3], backend="lanes")[0] == one[3]
+
+
+@needs_compiler
+def test_lanes_report_divergence():
+    case = SimulationCase(CAR, DAMPER, _Unstable(CAR, DAMPER), road(0), duration=0.2)
+    with pytest.raises(SimulationDiverged, match="non-finite"):
+        simulate_metrics(case, backend="lanes")
+
+
+@needs_compiler
+@pytest.mark.slow  # the 6-axle kernel's first compile takes ~30 s (then cached on disk)
+def test_lanes_six_axle_vehicle():
+    vehicle = MultiAxleVehicle.paper_six_axle()
+    controller = controllers.build("add", {}, vehicle, DAMPER)
+    cases = [SimulationCase(vehicle, DAMPER, controller, road(seed, 15.0), duration=0.3) for seed in range(5)]
+    metrics = simulate_metrics(cases, backend="lanes", threads=2)
+    assert_same(metrics, cases)
+    assert metrics == simulate_metrics(cases, jit=False, backend="casadi")
+
+
+def test_backend_argument():
+    case = SimulationCase(CAR, DAMPER, controllers.build("add", {}, CAR, DAMPER), road(0), duration=0.1)
+    with pytest.raises(ValueError, match="backend"):
+        simulate_metrics(case, backend="gpu")

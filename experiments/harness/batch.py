@@ -42,6 +42,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from experiments.harness import lanes
 from experiments.harness.case import SimulationCase
 from experiments.harness.casadi_engine import (PERIODS_PER_CALL, _evaluate, _identity, _build_period,
                                                compile_to_c, initial_state, parameter_vector)
@@ -349,20 +350,21 @@ class _Group:
     patterns: dict[str, _Pattern]
     n_loop: int
     has: dict[str, bool]
+    kernel: Any = None  # lanes.LaneKernel when the period is compiled over lanes of cases
 
 
-def _key(case: SimulationCase, loop: LoopModel, jit: bool,
+def _key(case: SimulationCase, loop: LoopModel, mode: Hashable,
          signature: tuple[Hashable, dict[str, _Pattern]] | None = None) -> tuple[Hashable, dict[str, _Pattern]]:
     signature, patterns = _loop_signature(loop) if signature is None else signature
     controller = case.controller
     key = (signature, controller.structure_key(), _identity(controller.plant), _identity(controller.damper),
            _damper_key(case.damper), type(case.plant).__qualname__, tuple(case.plant.corners),
-           case.plant.body_acceleration_output, case.dt, case.steps_per_sample, bool(jit))
+           case.plant.body_acceleration_output, case.dt, case.steps_per_sample, mode)
     return key, patterns
 
 
 def _group(case: SimulationCase, loop: LoopModel, key: Hashable, patterns: dict[str, _Pattern],
-           jit: bool) -> _Group:
+           jit: bool, backend: str) -> _Group:
     entry = _FUNCTIONS.get(key)
     if entry is not None:
         _FUNCTIONS.move_to_end(key)
@@ -391,10 +393,16 @@ def _group(case: SimulationCase, loop: LoopModel, key: Hashable, patterns: dict[
     for j in range(PERIODS_PER_CALL):
         state = period(state, R[:, j], T[0, j], p)
     chunk = ca.Function("chunk", [s, R, T, p], [state], ["s", "R", "T", "p"], ["s_end"])
-    if jit:
+    kernel = None
+    if backend == "lanes":
+        try:
+            kernel = lanes.compile_kernel(period, steps_per_sample=case.steps_per_sample, dt=case.dt, n_corners=n_c)
+        except lanes.UnsupportedPeriod:
+            kernel = None  # an operation the lane generator does not write: CasADi's compiled chunk
+    if kernel is None and jit:
         chunk = compile_to_c(chunk)
     entry = _Group(chunk=chunk, stream=stream, patterns=patterns, n_loop=n_s - stream.size,
-                   has={"pitch": rows["pitch"] is not None, "roll": rows["roll"] is not None})
+                   has={"pitch": rows["pitch"] is not None, "roll": rows["roll"] is not None}, kernel=kernel)
     _FUNCTIONS[key] = entry
     while len(_FUNCTIONS) > _CACHE_SIZE:
         _FUNCTIONS.popitem(last=False)
@@ -423,7 +431,8 @@ def default_jit() -> bool:
 
 def simulate_metrics(cases: SimulationCase | Sequence[SimulationCase], *, threads: int = 1,
                      jit: bool | None = None, batch_size: int | None = None,
-                     progress: Callable[[int], None] | None = None) -> list[dict[str, float]]:
+                     progress: Callable[[int], None] | None = None,
+                     backend: str | None = None) -> list[dict[str, float]]:
     """Ride metrics of many cases, simulated as batches of one compiled function; no trajectory kept.
 
     Parameters
@@ -439,6 +448,14 @@ def simulate_metrics(cases: SimulationCase | Sequence[SimulationCase], *, thread
         batch under ~64 MB, at least ``4 * threads``).
     progress : callable or None
         Called with the number of cases finished after every batch.
+    backend : {"lanes", "casadi"} or None
+        ``"lanes"``: the period compiled over lanes of cases
+        (:mod:`experiments.harness.lanes`, SIMD across cases, one C call per
+        thread for the whole run; needs a C compiler, ``jit`` is then
+        implied); a period with an operation it does not write falls back
+        to ``"casadi"``: CasADi's chunk function ``map``-ped over the cases
+        (compiled to C with ``jit``). None: ``"lanes"`` if ``jit`` (or, with
+        ``jit`` None, a C compiler is found), else ``"casadi"``.
 
     Returns
     -------
@@ -469,7 +486,13 @@ def simulate_metrics(cases: SimulationCase | Sequence[SimulationCase], *, thread
     if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int)
                                    or batch_size < 1):
         raise ValueError(f"batch_size must be an integer >= 1 or None, got {batch_size!r}")
+    if backend not in (None, "lanes", "casadi"):
+        raise ValueError(f"backend must be 'lanes', 'casadi' or None, got {backend!r}")
     jit = default_jit() if jit is None else bool(jit)
+    if backend is None:
+        backend = "lanes" if jit else "casadi"
+    if backend == "lanes" and lanes.compiler() is None:
+        raise ValueError("backend='lanes' needs a C compiler (gcc, cc or clang on PATH, or $CC); none found")
 
     with _blas_controller().limit(limits=1, user_api="blas"):
         loops: dict[Hashable, LoopModel] = {}
@@ -490,7 +513,7 @@ def simulate_metrics(cases: SimulationCase | Sequence[SimulationCase], *, thread
                 checked.add(step_key)
             if id(loop) not in signatures:
                 signatures[id(loop)] = _loop_signature(loop)
-            key, patterns = _key(case, loop, jit, signatures[id(loop)])
+            key, patterns = _key(case, loop, (jit, backend), signatures[id(loop)])
             groups.setdefault(key, []).append(index)
             patterns_of[key] = patterns
             case_loops.append(loop)
@@ -508,7 +531,7 @@ def simulate_metrics(cases: SimulationCase | Sequence[SimulationCase], *, thread
             # sampled roads (common random numbers) while the cache stays small.
             for key, part in plan:
                 first = groups[key][0]
-                group = _group(cases[first], case_loops[first], key, patterns_of[key], jit)
+                group = _group(cases[first], case_loops[first], key, patterns_of[key], jit, backend)
                 _run_batch(group, [cases[i] for i in part], [case_loops[i] for i in part], threads, pool,
                            road_samples, part, results, road_cache)
                 done += len(part)
@@ -561,10 +584,6 @@ def _road_key(case: SimulationCase) -> Hashable:
 def _run_batch(group: _Group, cases: list[SimulationCase], loops: list[LoopModel], threads: int,
                pool: ThreadPoolExecutor | None, road_samples: Callable, indices: list[int],
                results: list, road_cache: _RoadCache) -> None:
-    n_cases = len(cases)
-    m = cases[0].steps_per_sample
-    n_calls = max(-(-(-(-(case.n_steps + 1) // m)) // PERIODS_PER_CALL) for case in cases)
-    n_needed = n_calls * PERIODS_PER_CALL * m + 1
     # roads: one per distinct (road, wheel layout), sampled on threads, shared through the cache
     keys = [_road_key(case) for case in cases]
     missing: dict[Hashable, int] = {}
@@ -577,10 +596,6 @@ def _run_batch(group: _Group, cases: list[SimulationCase], loops: list[LoopModel
     found = {key: road_cache.get(key) for key in set(keys) - set(missing)}
     found.update(zip(missing, sampled))
     road_cache.add(found)
-    roads = []
-    for key in keys:
-        road = found[key]
-        roads.append(np.vstack([road, np.repeat(road[-1:], n_needed - road.shape[0], axis=0)]))
     windows = [_window_start(case) for case in cases]
     n_s = group.chunk.size1_in(0)
     state = np.asfortranarray(np.hstack([initial_state(case, loop, group.stream.size)
@@ -590,6 +605,52 @@ def _run_batch(group: _Group, cases: list[SimulationCase], loops: list[LoopModel
         raise RuntimeError(f"batch state has {state.shape[0]} rows, the compiled function {n_s}")
     params = np.asfortranarray(np.column_stack([_case_parameters(case, loop, group, window)
                                                 for case, loop, window in zip(cases, loops, windows)]))
+    if group.kernel is not None:
+        final = _run_lanes(group.kernel, cases, [found[key] for key in keys], state, params, threads, pool)
+    else:
+        final = _run_chunks(group, cases, [found[key] for key in keys], state, params, threads)
+    stream = group.stream
+    for b, (case, window) in enumerate(zip(cases, windows)):
+        acc = final[group.n_loop:, b]
+        if not np.all(np.isfinite(acc)):
+            raise SimulationDiverged(f"case {case.name!r}: the states or the controller command became non-finite "
+                                     f"(an unstable or ill-conditioned controller?)")
+        results[indices[b]] = stream.metrics(acc, case, window, group.has)
+
+
+def _run_lanes(kernel: lanes.LaneKernel, cases: list[SimulationCase], roads: list[np.ndarray], state: np.ndarray,
+               params: np.ndarray, threads: int, pool: ThreadPoolExecutor | None) -> np.ndarray:
+    """Final states (n_s, n_cases) by the lane kernel: the cases in groups of ``kernel.lanes`` (the last
+    group padded with copies of the last case), the groups shared among ``threads`` C calls."""
+    n_cases, width = len(cases), kernel.lanes
+    n_groups = -(-n_cases // width)
+    pad = n_groups * width - n_cases
+    order = list(range(n_cases)) + [n_cases - 1] * pad
+    roads = [np.ascontiguousarray(roads[i], dtype=float) for i in order]
+    last = np.array([roads[i].shape[0] - 1 for i in range(len(order))], dtype=np.int64)
+    # (n, n_cases) -> (n_groups, n, lanes)
+    grouped = lambda a: np.ascontiguousarray(a[:, order].reshape(a.shape[0], n_groups, width).transpose(1, 0, 2))  # noqa: E731
+    s0, p = grouped(state), grouped(params)
+    m = cases[0].steps_per_sample
+    n_periods = max(-(-(case.n_steps + 1) // m) for case in cases)
+    shares = np.array_split(np.arange(n_groups), min(threads, n_groups))
+    run = lambda g: kernel.run(s0[g[0]:g[-1] + 1], p[g[0]:g[-1] + 1],  # noqa: E731
+                               roads[g[0] * width:(g[-1] + 1) * width], last[g[0] * width:(g[-1] + 1) * width],
+                               n_periods)
+    parts = list(pool.map(run, shares)) if pool is not None and len(shares) > 1 else [run(g) for g in shares]
+    final = np.concatenate(parts, axis=0)  # (n_groups, n_s, lanes)
+    return final.transpose(1, 0, 2).reshape(final.shape[1], n_groups * width)[:, :n_cases]
+
+
+def _run_chunks(group: _Group, cases: list[SimulationCase], sampled: list[np.ndarray], state: np.ndarray,
+                params: np.ndarray, threads: int) -> np.ndarray:
+    """Final states (n_s, n_cases) by CasADi's chunk function mapped over the cases."""
+    n_cases = len(cases)
+    m = cases[0].steps_per_sample
+    n_calls = max(-(-(-(-(case.n_steps + 1) // m)) // PERIODS_PER_CALL) for case in cases)
+    n_needed = n_calls * PERIODS_PER_CALL * m + 1
+    roads = [np.vstack([road, np.repeat(road[-1:], n_needed - road.shape[0], axis=0)]) for road in sampled]
+    n_s = state.shape[0]
     mapped = _mapped(group.chunk, n_cases, threads)
     W = PERIODS_PER_CALL
     index = np.arange(W)[:, None] * m + np.arange(m + 1)[None, :]  # step indices of a chunk's road blocks
@@ -604,13 +665,7 @@ def _run_batch(group: _Group, cases: list[SimulationCase], loops: list[LoopModel
         times[:] = times_all[j * W:(j + 1) * W]
         _evaluate(mapped, (state, _as_fortran(blocks, n_r, n_cases * W), times.reshape(1, -1), params), (out,))
         state, out = out, state
-    stream = group.stream
-    for b, (case, window) in enumerate(zip(cases, windows)):
-        acc = state[group.n_loop:, b]
-        if not np.all(np.isfinite(acc)):
-            raise SimulationDiverged(f"case {case.name!r}: the states or the controller command became non-finite "
-                                     f"(an unstable or ill-conditioned controller?)")
-        results[indices[b]] = stream.metrics(acc, case, window, group.has)
+    return state
 
 
 def _as_fortran(blocks: np.ndarray, rows: int, columns: int) -> np.ndarray:
