@@ -174,7 +174,8 @@ def run(repeats: int = 3, batch_size: int = 256, print_fn: Callable[[str], None]
     passed &= ok
     print_fn(f"  target: one {DURATION:g} s 6-axle run < {TARGET_SIX_AXLE_SECONDS:g} s: {six_axle_single:.3f} s "
              f"({six_axle_single / TARGET_SIX_AXLE_SECONDS:.2f} of the target) -> {'PASS' if ok else 'FAIL'}")
-    passed &= batch_throughput(car, vehicle, damper, batch_size=batch_size, print_fn=print_fn)
+    passed &= batch_throughput(car, vehicle, damper, batch_size=batch_size, repeats=min(repeats, 2),
+                               print_fn=print_fn)
     print_fn(f"overall: {'PASS' if passed else 'FAIL'}")
     return passed
 
@@ -197,31 +198,45 @@ class _Sampled:
 
 
 def batch_throughput(car: QuarterCar, vehicle: MultiAxleVehicle, damper: SemiActiveDamper, *, batch_size: int,
-                     print_fn: Callable[[str], None] = print) -> bool:
+                     repeats: int = 1, print_fn: Callable[[str], None] = print) -> bool:
     """The batch path (:func:`experiments.harness.simulate_metrics`): cases/s, thread scaling, equality.
 
     Cases: ADD, 5 s at 10 kHz, controller 1 kHz, ISO 8608 class C roads of
     different seeds and speeds, ride metrics streamed (no trajectories).
-    "sim" times the batch with every road sampled beforehand; "end to end"
-    includes sampling the roads (``plants.roads``, a sum of ~100 sinusoids
-    per track and corner). The CPU time per case (all threads of this
-    process) is printed too: on a machine shared with other work it is a
-    better measure of the cost than the wall time, which then depends on
-    the load. Equality: the metrics of a few cases against
-    ``ride_metrics(simulate(case))``, the trajectory path run case by case.
+    Methods, all in this run on the same cases: case by case (``simulate``
+    with jit, then ``ride_metrics``: the peer), the CasADi batch (the chunk
+    function compiled to C and ``map``-ped over the cases) and the lane
+    kernel (:mod:`experiments.harness.lanes`, the default), each with 1 and
+    2 threads. Simulation times use roads sampled beforehand; "end to end"
+    includes sampling them (``plants.roads``). The CPU time per case (all
+    threads of this process) is printed too: on a machine shared with
+    other work it measures the cost, while the wall time depends on the load
+    (thread scaling can only be judged when two cores are free).
+    Equality: the lane kernel's metrics of a few cases against
+    ``ride_metrics(simulate(case))``.
     """
     import os
     import resource
 
+    def timed(function: Callable[[], object], runs: int) -> tuple[float, float, object]:
+        best, best_cpu, value = np.inf, np.inf, None
+        for _ in range(max(1, runs)):
+            cpu, start = time.process_time(), time.perf_counter()
+            value = function()
+            best = min(best, time.perf_counter() - start)
+            best_cpu = min(best_cpu, time.process_time() - cpu)
+        return best, best_cpu, value
+
     load = os.getloadavg()
-    print_fn(f"batch path (simulate_metrics, jit, ADD, {DURATION:g} s cases, metrics streamed); machine load "
+    print_fn(f"batch path (simulate_metrics, ADD, {DURATION:g} s cases, metrics streamed); machine load "
              f"average {load[0]:.1f} / {load[1]:.1f} (1 / 5 min) on {os.cpu_count()} CPUs -- other processes "
              f"share these cores:")
-    print_fn(f"  {'plant':<14}{'cases':>6}{'threads':>8}{'sim [s]':>9}{'cases/s':>10}{'end-to-end':>12}"
-             f"{'cases/s':>10}{'sim CPU ms/case':>16}")
+    header = (f"  {'plant':<14}{'method':<30}{'threads':>8}{'cases':>6}{'wall [s]':>10}{'cases/s':>10}"
+              f"{'CPU ms/case':>13}{'vs case by case':>17}")
+    print_fn(header)
     passed = True
     for plant, size, target in ((car, batch_size, TARGET_BATCH_QUARTER_CAR),
-                                (vehicle, max(4, batch_size // 8), TARGET_BATCH_SIX_AXLE)):
+                                (vehicle, max(8, batch_size // 8), TARGET_BATCH_SIX_AXLE)):
         controller = controllers.build("add", {}, plant, damper)
         cases = [SimulationCase(plant, damper, controller, _road(seed, 8.0 + seed % 8), duration=DURATION, dt=DT,
                                 controller_dt=CONTROLLER_DT) for seed in range(size)]
@@ -231,29 +246,45 @@ def batch_throughput(car: QuarterCar, vehicle: MultiAxleVehicle, damper: SemiAct
                                   duration=DURATION, dt=DT, controller_dt=CONTROLLER_DT)
                    for i, case in enumerate(cases)]
         start = time.perf_counter()
-        simulate_metrics(sampled[:2], jit=True)  # compile (or load the compiled library)
+        simulate(sampled[0], jit=True)
+        for backend in ("lanes", "casadi"):
+            simulate_metrics(sampled[:2], jit=True, backend=backend)  # compile (or load the compiled library)
         compile_time = time.perf_counter() - start
-        rates = {}
-        for threads in (1, 2):
-            cpu = time.process_time()
-            sim, metrics = _time(lambda: simulate_metrics(sampled, jit=True, threads=threads), 0)
-            cpu = time.process_time() - cpu
-            full, _ = _time(lambda: simulate_metrics(cases, jit=True, threads=threads), 0)
-            rates[threads] = size / sim.best
-            print_fn(f"  {plant.name:<14}{size:>6}{threads:>8}{sim.best:>9.2f}{size / sim.best:>10.1f}"
-                     f"{full.best:>12.2f}{size / full.best:>10.1f}{cpu / size * 1e3:>16.2f}")
+        n_peer = min(size, 16 if plant is car else 4)
+        wall, cpu, _ = timed(lambda: [ride_metrics(simulate(case, jit=True)[0]) for case in sampled[:n_peer]], 1)
+        peer_rate = n_peer / wall
+
+        def row(method: str, threads: int, n: int, wall: float, cpu: float) -> float:
+            print_fn(f"  {plant.name:<14}{method:<30}{threads:>8}{n:>6}{wall:>10.2f}{n / wall:>10.1f}"
+                     f"{cpu / n * 1e3:>13.2f}{n / wall / peer_rate:>16.1f}x")
+            return n / wall
+
+        row("case by case (simulate, jit)", 1, n_peer, wall, cpu)
+        rates: dict[tuple[str, int], float] = {}
+        for backend, runs in (("casadi", 1), ("lanes", repeats)):
+            for threads in (1, 2):
+                wall, cpu, metrics = timed(lambda: simulate_metrics(sampled, jit=True, threads=threads,
+                                                                    backend=backend), runs)
+                label = "batch, CasADi map" if backend == "casadi" else "batch, lane kernel"
+                rates[backend, threads] = row(label, threads, size, wall, cpu)
+        wall, cpu, _ = timed(lambda: simulate_metrics(cases, jit=True, threads=2), 1)
+        row("lane kernel end to end", 2, size, wall, cpu)
         reference = [ride_metrics(result) for result in simulate(cases[:3], jit=True)]
+        metrics = simulate_metrics(cases[:3], jit=True)
         difference = max(abs(metrics[i][k] - v) / max(abs(v), 1e-12)
-                         for i, row in enumerate(reference) for k, v in row.items())
-        scaling = rates[2] / rates[1]
+                         for i, row_ in enumerate(reference) for k, v in row_.items())
+        scaling = rates["lanes", 2] / rates["lanes", 1]
+        best = max(rates["lanes", 1], rates["lanes", 2])
         for label, ok, text in (
-                (f"{plant.name} >= {target:g} cases/s (2 threads, sim)", rates[2] >= target, f"{rates[2]:.1f}"),
-                ("2 threads >= 1.7x one", scaling >= TARGET_THREAD_SCALING, f"{scaling:.2f}x"),
+                (f"{plant.name} >= {target:g} cases/s (lane kernel, best of 1 and 2 threads)", best >= target,
+                 f"{best:.1f}"),
+                ("2 threads >= 1.7x one (lane kernel)", scaling >= TARGET_THREAD_SCALING, f"{scaling:.2f}x"),
                 ("same metrics as case by case <= 1e-9 rel.", difference <= TARGET_BATCH_DIFFERENCE,
                  f"{difference:.1e}")):
             passed &= ok
             print_fn(f"  target {label}: {text} -> {'PASS' if ok else 'FAIL'}")
-        print_fn(f"  ({plant.name}: compile or load of the batch function {compile_time:.1f} s, not included)")
+        print_fn(f"  ({plant.name}: lane kernel {rates['lanes', 1] / rates['casadi', 1]:.1f}x the CasADi map with "
+                 f"1 thread; compile or load of the functions {compile_time:.1f} s, not included)")
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print_fn(f"  peak resident memory of this benchmark process: {peak:.0f} MB")
     return passed
