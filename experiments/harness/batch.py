@@ -35,7 +35,8 @@ from __future__ import annotations
 import shutil
 from collections import OrderedDict
 from collections.abc import Callable, Hashable, Sequence
-from concurrent.futures import ThreadPoolExecutor
+import threading
+from concurrent.futures import Future, ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -345,10 +346,11 @@ def _rows(case: SimulationCase, loop: LoopModel) -> dict[str, Any]:
 class _Group:
     """One compiled batch function and what its inputs are made of."""
 
-    chunk: ca.Function
+    chunk: ca.Function | None  # CasADi's chunk of PERIODS_PER_CALL periods (None when a lane kernel runs)
     stream: MetricStream
     patterns: dict[str, _Pattern]
     n_loop: int
+    n_s: int
     has: dict[str, bool]
     kernel: Any = None  # lanes.LaneKernel when the period is compiled over lanes of cases
 
@@ -383,30 +385,33 @@ def _group(case: SimulationCase, loop: LoopModel, key: Hashable, patterns: dict[
     extra = [*(free for _, free in built.values()), pole, per_case["inverse_load"], per_case["last"],
              per_case["window"]]
     period = _build_period(case, symbolic, ca.SX, damper=damper, extra_params=extra, stream=stream)
-    n_s, n_r = period.size1_in(0), period.size1_in(1)
-    # a chunk of PERIODS_PER_CALL periods, the state handed from one to the next
-    s = ca.MX.sym("s", n_s)
-    R = ca.MX.sym("R", n_r, PERIODS_PER_CALL)
-    T = ca.MX.sym("T", 1, PERIODS_PER_CALL)
-    p = ca.MX.sym("p", period.size1_in(3))
-    state = s
-    for j in range(PERIODS_PER_CALL):
-        state = period(state, R[:, j], T[0, j], p)
-    chunk = ca.Function("chunk", [s, R, T, p], [state], ["s", "R", "T", "p"], ["s_end"])
+    n_s = period.size1_in(0)
     kernel = None
     if backend == "lanes":
         try:
             kernel = lanes.compile_kernel(period, steps_per_sample=case.steps_per_sample, dt=case.dt, n_corners=n_c)
         except lanes.UnsupportedPeriod:
             kernel = None  # an operation the lane generator does not write: CasADi's compiled chunk
-    if kernel is None and jit:
-        chunk = compile_to_c(chunk)
-    entry = _Group(chunk=chunk, stream=stream, patterns=patterns, n_loop=n_s - stream.size,
+    chunk = None if kernel is not None else _chunk(period, jit)
+    entry = _Group(chunk=chunk, stream=stream, patterns=patterns, n_loop=n_s - stream.size, n_s=n_s,
                    has={"pitch": rows["pitch"] is not None, "roll": rows["roll"] is not None}, kernel=kernel)
     _FUNCTIONS[key] = entry
     while len(_FUNCTIONS) > _CACHE_SIZE:
         _FUNCTIONS.popitem(last=False)
     return entry
+
+
+def _chunk(period: ca.Function, jit: bool) -> ca.Function:
+    """:data:`PERIODS_PER_CALL` periods in a row (an MX function), the state handed from one to the next."""
+    s = ca.MX.sym("s", period.size1_in(0))
+    R = ca.MX.sym("R", period.size1_in(1), PERIODS_PER_CALL)
+    T = ca.MX.sym("T", 1, PERIODS_PER_CALL)
+    p = ca.MX.sym("p", period.size1_in(3))
+    state = s
+    for j in range(PERIODS_PER_CALL):
+        state = period(state, R[:, j], T[0, j], p)
+    chunk = ca.Function("chunk", [s, R, T, p], [state], ["s", "R", "T", "p"], ["s_end"])
+    return compile_to_c(chunk) if jit else chunk
 
 
 def _window_start(case: SimulationCase) -> int:
@@ -518,25 +523,46 @@ def simulate_metrics(cases: SimulationCase | Sequence[SimulationCase], *, thread
             patterns_of[key] = patterns
             case_loops.append(loop)
         results: list[dict[str, float] | None] = [None] * len(cases)
-        done = 0
-        pool = ThreadPoolExecutor(threads) if threads > 1 else None
-        road_cache = _RoadCache()
+        compiled = {}
+        for key, members in groups.items():
+            first = members[0]
+            compiled[key] = _group(cases[first], case_loops[first], key, patterns_of[key], jit, backend)
+        # Lane kernels run whole sub-batches as independent jobs on the threads (one C call each, GIL
+        # released); CasADi's map runs one sub-batch at a time, threaded inside the map.
+        concurrent = threads > 1 and all(group.kernel is not None for group in compiled.values())
         plan = []  # (group key, sub-batch), the groups' j-th sub-batches side by side
-        per_group = {key: _batches(cases, members, batch_size, threads) for key, members in groups.items()}
+        per_group = {key: _batches(cases, members, batch_size, threads,
+                                   compiled[key].kernel.lanes if concurrent else None)
+                     for key, members in groups.items()}
         for j in range(max(len(parts) for parts in per_group.values())):
             plan += [(key, parts[j]) for key, parts in per_group.items() if j < len(parts)]
+        # The j-th sub-batches of every group usually cover the same scenarios (a study builds its
+        # cases scenario by scenario), so running them close together lets them share the sampled
+        # roads (common random numbers) while the cache stays small.
+        road_cache = _RoadCache()
+        pool = ThreadPoolExecutor(threads) if threads > 1 else None
+        run = lambda key, part, inner: _run_batch(  # noqa: E731
+            compiled[key], [cases[i] for i in part], [case_loops[i] for i in part], inner, pool if inner > 1 else None,
+            road_samples, part, results, road_cache)
+        done = 0
         try:
-            # The j-th sub-batches of every group usually cover the same scenarios (a study builds its
-            # cases scenario by scenario), so running them one after the other lets them share the
-            # sampled roads (common random numbers) while the cache stays small.
-            for key, part in plan:
-                first = groups[key][0]
-                group = _group(cases[first], case_loops[first], key, patterns_of[key], jit, backend)
-                _run_batch(group, [cases[i] for i in part], [case_loops[i] for i in part], threads, pool,
-                           road_samples, part, results, road_cache)
-                done += len(part)
-                if progress is not None:
-                    progress(done)
+            if concurrent:
+                futures = {pool.submit(run, key, part, 1): len(part) for key, part in plan}
+                try:
+                    for future in as_completed(futures):
+                        future.result()
+                        done += futures[future]
+                        if progress is not None:
+                            progress(done)
+                finally:
+                    for future in futures:
+                        future.cancel()
+            else:
+                for key, part in plan:
+                    run(key, part, threads)
+                    done += len(part)
+                    if progress is not None:
+                        progress(done)
         finally:
             if pool is not None:
                 pool.shutdown()
@@ -544,33 +570,66 @@ def simulate_metrics(cases: SimulationCase | Sequence[SimulationCase], *, thread
 
 
 def _batches(cases: Sequence[SimulationCase], members: list[int], batch_size: int | None,
-             threads: int) -> list[list[int]]:
+             threads: int, lanes: int | None = None) -> list[list[int]]:
+    """Sub-batches of a group: ``batch_size`` cases, or as many as keep their roads under the memory
+    bound; with ``lanes`` (concurrent lane-kernel jobs) also at most an equal share per thread, in
+    whole lane groups, so that the threads have work of similar size."""
     if batch_size is None:
         case = cases[members[0]]
         per_case = (case.n_steps + 1) * case.plant.n_corners * 2
-        batch_size = max(4 * threads, _MAX_ROAD_ENTRIES // per_case)
+        if lanes is None:
+            batch_size = max(4 * threads, _MAX_ROAD_ENTRIES // per_case)
+        else:
+            share = lanes * -(-len(members) // (threads * lanes))
+            batch_size = max(lanes, min(share, _MAX_ROAD_ENTRIES // per_case // threads // lanes * lanes))
     return [members[i:i + batch_size] for i in range(0, len(members), batch_size)]
 
 
 class _RoadCache:
-    """Sampled roads by :func:`_road_key`, the most recent kept up to :data:`_MAX_ROAD_ENTRIES` entries."""
+    """Sampled roads by :func:`_road_key`, the most recent kept up to :data:`_MAX_ROAD_ENTRIES` entries.
+
+    Thread-safe: a road requested by several jobs at once is sampled by the first, the others wait
+    for it (a placeholder ``Future`` per road being sampled).
+    """
 
     def __init__(self) -> None:
         self._roads: OrderedDict[Hashable, np.ndarray] = OrderedDict()
+        self._pending: dict[Hashable, Future] = {}
+        self._lock = threading.Lock()
 
-    def __contains__(self, key: Hashable) -> bool:
-        return key in self._roads
-
-    def get(self, key: Hashable) -> np.ndarray:
-        self._roads.move_to_end(key)
-        return self._roads[key]
-
-    def add(self, roads: dict[Hashable, np.ndarray]) -> None:
-        for key, road in roads.items():
-            self._roads[key] = road
-            self._roads.move_to_end(key)
-        while len(self._roads) > len(roads) and sum(r.size for r in self._roads.values()) > _MAX_ROAD_ENTRIES:
-            self._roads.popitem(last=False)
+    def roads(self, wanted: dict[Hashable, int], sample: Callable[[int], np.ndarray],
+              pool: ThreadPoolExecutor | None) -> dict[Hashable, np.ndarray]:
+        """The road of every key of ``wanted`` (key -> index of a case that sees it, for ``sample``)."""
+        found: dict[Hashable, np.ndarray] = {}
+        waiting: dict[Hashable, Future] = {}
+        mine: dict[Hashable, Future] = {}
+        with self._lock:
+            for key in wanted:
+                if key in self._roads:
+                    self._roads.move_to_end(key)
+                    found[key] = self._roads[key]
+                elif key in self._pending:
+                    waiting[key] = self._pending[key]
+                else:
+                    mine[key] = self._pending[key] = Future()
+        try:
+            firsts = [wanted[key] for key in mine]
+            sampled = list(pool.map(sample, firsts)) if pool is not None else [sample(i) for i in firsts]
+        except BaseException as error:
+            with self._lock:
+                for key, future in mine.items():
+                    del self._pending[key]
+                    future.set_exception(error)
+            raise
+        with self._lock:
+            for (key, future), road in zip(mine.items(), sampled):
+                del self._pending[key]
+                future.set_result(road)
+                self._roads[key] = found[key] = road
+            while len(self._roads) > len(mine) and sum(r.size for r in self._roads.values()) > _MAX_ROAD_ENTRIES:
+                self._roads.popitem(last=False)
+        found.update({key: future.result() for key, future in waiting.items()})
+        return found
 
 
 def _road_key(case: SimulationCase) -> Hashable:
@@ -586,18 +645,12 @@ def _run_batch(group: _Group, cases: list[SimulationCase], loops: list[LoopModel
                results: list, road_cache: _RoadCache) -> None:
     # roads: one per distinct (road, wheel layout), sampled on threads, shared through the cache
     keys = [_road_key(case) for case in cases]
-    missing: dict[Hashable, int] = {}
+    wanted: dict[Hashable, int] = {}
     for i, key in enumerate(keys):
-        if key not in road_cache and key not in missing:
-            missing[key] = i
-    sample = lambda i: road_samples(cases[i])  # noqa: E731
-    firsts = list(missing.values())
-    sampled = list(pool.map(sample, firsts)) if pool is not None else [sample(i) for i in firsts]
-    found = {key: road_cache.get(key) for key in set(keys) - set(missing)}
-    found.update(zip(missing, sampled))
-    road_cache.add(found)
+        wanted.setdefault(key, i)
+    found = road_cache.roads(wanted, lambda i: road_samples(cases[i]), pool)
     windows = [_window_start(case) for case in cases]
-    n_s = group.chunk.size1_in(0)
+    n_s = group.n_s
     state = np.asfortranarray(np.hstack([initial_state(case, loop, group.stream.size)
                                          for case, loop in zip(cases, loops)]))
     state[group.n_loop:, :] = group.stream.initial()[:, None]
