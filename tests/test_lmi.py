@@ -217,13 +217,26 @@ def test_partition_shapes():
 
 
 def test_cap_bounds_x_and_y():
-    # the margin problem caps ||X||, ||Y|| at cap_factor * max(||X_opt||, ||Y_opt||, 1)
+    # min_gamma="lmi": the margin problem caps ||X||, ||Y|| at cap_factor * max(||X_opt||, ||Y_opt||, 1)
     P = random_regular_plant(4, 2, 2, 1, 1, seed=3)
     opt = solve_lmi(P, 1, 1, backoff=0.0)
     ref = max(opt.conditioning.norm_X, opt.conditioning.norm_Y, 1.0)
     for factor in (0.3, 1.0):
-        d = solve_lmi(P, 1, 1, backoff=0.05, cap_factor=factor)
+        d = solve_lmi(P, 1, 1, backoff=0.05, cap_factor=factor, min_gamma="lmi")
         assert max(d.conditioning.norm_X, d.conditioning.norm_Y) <= factor * ref * (1 + 1e-5)
+        assert certify(P, d.K, 1, 1, d.gamma).certified
+    # the Riccati route caps them at cap_factor * RICCATI_CAP_FACTOR * (1, 8 or 64) * the size any
+    # feasible pair needs at the optimum (synthesis.gamma_iteration)
+    from synthesis.gamma_iteration import riccati_gamma_opt
+    from synthesis.lmi import RICCATI_CAP_FACTOR, _open_loop_size, apply_scaling, compute_scaling
+
+    data = partition_plant(P, 1, 1)
+    d0 = apply_scaling(data, compute_scaling(data))
+    size = max(riccati_gamma_opt(d0, start=_open_loop_size(d0)).best.lmi_size(), 1.0)
+    for factor in (0.3, 1.0):
+        d = solve_lmi(P, 1, 1, backoff=0.05, cap_factor=factor)
+        assert d.gamma_opt_method == "riccati"
+        assert max(d.conditioning.norm_X, d.conditioning.norm_Y) <= factor * RICCATI_CAP_FACTOR * 64 * size * (1 + 1e-5)
         assert certify(P, d.K, 1, 1, d.gamma).certified
 
 

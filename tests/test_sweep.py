@@ -35,9 +35,11 @@ from synthesis.checks import SynthesisError
 from synthesis.design import design_from_dict, shipped_design, synthesize
 
 WEIGHTS = shipped_design("quarter_car")
-#: A short bump: 0.5 s at 2 kHz keeps a point at ~0.5 s (synthesis) + ~0.1 s (simulation).
+#: A short bump: 0.5 s at 5 kHz keeps a point at ~0.5 s (synthesis) + ~0.1 s (simulation). (2 kHz was
+#: too coarse once gamma_opt came from the Riccati iteration: at the exact optimum the point
+#: dcgain 2e-4 / 3000 N s/m, coupling-limited, has a controller pole at ~880 rad/s.)
 ROAD = {"kind": "bump", "name": "short_bump", "height": 0.05, "length": 2.0, "position": 0.5, "speed": 10.0}
-SIMULATION = {"duration": 0.5, "dt": 5e-4, "controller_dt": 1e-3}
+SIMULATION = {"duration": 0.5, "dt": 2e-4, "controller_dt": 1e-3}
 DCGAIN = "performance[u].weight.makeweight.dcgain"
 GRID = {DCGAIN: [5e-5, 2e-4], "nominal_damping": [3000.0, 5000.0]}
 TIMING_FIELDS = ("synthesis_time", "simulation_time")
