@@ -140,3 +140,18 @@ def test_bracket_verdict_flags_every_violation():
     check = bracket(result, {})
     assert not check["holds"] and len(check["violations"]) == 2
     assert any("lucky" in v for v in check["violations"]) and any("active" in v for v in check["violations"])
+
+
+@pytest.mark.slow
+def test_six_axle_bound_on_a_short_road_brackets_and_replays():
+    """The 6-axle vehicle end to end on 0.2 s over a left-track bump: active <= optimum <= PDD and SH-ADD
+    (when within the limit) on the ride index, replay within 0.5 % (interpreted functions, N = 200)."""
+    from experiments.bound.compute import REPLAY_TOLERANCE, compute_bound
+
+    truck, damper = MultiAxleVehicle.paper_six_axle(), SemiActiveDamper.paper()
+    road = CosineBump(height=0.05, length=1.0, position=0.2, speed=10.0, track="left", name="left_bump")
+    result = compute_bound(BoundProblem(truck, damper, road, duration=0.2))
+    assert result.metric == RIDE_INDEX and result.semiactive.success, result.semiactive.status
+    assert abs(result.replay.relative_difference) <= REPLAY_TOLERANCE
+    assert result.active_bound <= result.optimum < result.passive.metrics[RIDE_INDEX]
+    assert result.beaten_by() == []
