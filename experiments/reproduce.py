@@ -51,12 +51,14 @@ __all__ = [
 # ----------------------------------------------------------------------------- settings
 #: Shipped weights files per vehicle.
 SHIPPED_DESIGNS = {"quarter_car": "quarter_car", "six_axle": "six_axle"}
-#: Tuned H-infinity controllers: results.json label -> (vehicle, shipped weights name, scheme). Each was
-#: found by a shipped tune file (experiments/configs/tune/); the label's design runs beside the shipped H-inf.
+#: Further H-infinity controllers: results.json label -> (vehicle, shipped weights name, scheme); the label's
+#: design runs beside the shipped H-inf. The *_tuned ones were found by a shipped tune file
+#: (experiments/configs/tune/); Hinf_mixed is the mixed H2/H-inf design (synthesis.mixed, issue 10).
 TUNED_DESIGNS = {
     "Hinf_tuned": ("quarter_car", "quarter_car_tuned", "model_following"),
     "Hinf_direct_tuned": ("quarter_car", "quarter_car_tuned_direct", "direct"),
     "Hinf_tuned_six_axle": ("six_axle", "six_axle_tuned", "model_following"),
+    "Hinf_mixed": ("quarter_car", "quarter_car_mixed", "model_following"),
 }
 
 
@@ -79,7 +81,7 @@ class ReproduceSettings:
     duration : float
         Simulated time [s] (5 s as in the paper; 1 s quick).
     dt : float
-        Integration step [s] (1e-4; 2.5e-4 quick).
+        Integration step [s] (1e-4; 2e-4 quick).
     controller_dt : float
         Controller sample period [s] (1e-3).
     iso_length : float
@@ -137,7 +139,8 @@ class ReproduceSettings:
             if not Path(path).is_file():
                 raise ValueError(f"designs[{vehicle}]: no such weights file {str(path)!r}")
             resolved[vehicle] = Path(path)
-        base = dict(duration=1.0, dt=2.5e-4, iso_length=20.0) if quick else {}
+        # quick dt 2e-4: the mixed H2/H-inf design's K has a ~950 rad/s pole, too fast for 2.5e-4
+        base = dict(duration=1.0, dt=2e-4, iso_length=20.0) if quick else {}
         if "tuned_designs" not in fields:
             fields["tuned_designs"] = shipped_tuned_designs()
         settings = cls(quick=quick, designs=resolved, **{**base, **fields})
@@ -342,6 +345,7 @@ class ReproduceOutput:
     timings: dict[str, float]
     labels: Mapping[str, str] = field(default_factory=dict)
     classical_labels: tuple[str, ...] = ()
+    robustness: Mapping[str, Any] = field(default_factory=dict)
 
     def display(self, label: str) -> str:
         """Display name of a controller label."""
@@ -425,6 +429,56 @@ def _tuned_controllers(scenario: Scenario, damper: Any, nominal_plant: Any,
     return built
 
 
+def inertia_band_robustness(weights_path: Any, record: Any) -> dict[str, Any]:
+    """The certified closed-loop H-infinity norm of the 6-axle K over the pitch/roll inertia band.
+
+    `synthesis.analyze_points` on the weights file's generalized plant at the
+    nominal inertias, the band's two ends (as the simulated scenarios) and its two
+    mixed corners, with K (``record``, designed at the nominal inertias) fixed.
+    Plain data (it goes into ``config.json`` and the report).
+    """
+    import control
+
+    from plants import (PAPER_PITCH_INERTIA, PAPER_PITCH_INERTIA_BAND, PAPER_ROLL_INERTIA,
+                        PAPER_ROLL_INERTIA_BAND)
+    from synthesis import analyze_points
+    from synthesis.design import load_design
+
+    pitch, roll = PAPER_PITCH_INERTIA_BAND, PAPER_ROLL_INERTIA_BAND
+    points = {"nominal": (PAPER_PITCH_INERTIA, PAPER_ROLL_INERTIA), "low end": (pitch[0], roll[0]),
+              "high end": (pitch[1], roll[1]), "low pitch, high roll": (pitch[0], roll[1]),
+              "high pitch, low roll": (pitch[1], roll[0])}
+    K = control.ss(record.A, record.B, record.C, record.D)
+    analysis = analyze_points(load_design(weights_path), K,
+                              {label: {"pitch_inertia": p, "roll_inertia": r} for label, (p, r) in points.items()})
+    members = {m.label: {"pitch_inertia": points[m.label][0], "roll_inertia": points[m.label][1],
+                         "stable": m.stable, "norm": m.norm, "stability_margin": m.stability_margin}
+               for m in analysis.members}
+    return {"members": members, "worst": analysis.worst.label, "worst_norm": analysis.worst.norm,
+            "nominal_norm": members["nominal"]["norm"], "all_stable": analysis.all_stable,
+            "design_gamma": record.gamma}
+
+
+def _add_robustness_section(report: Any, robustness: Mapping[str, Any]) -> None:
+    """The report's section of `inertia_band_robustness`."""
+    section = report.section("Robustness of the 6-axle H∞ controller over the inertia band")
+    norms = [m["norm"] for m in robustness["members"].values()]
+    spread = (" The norms agree to 1e-9: the channel that sets the worst-case gain does not involve the "
+              "body inertias." if max(norms) <= min(norms) * (1 + 1e-9) else "")
+    section.paragraph(
+        "The shipped 6-axle K (designed at the nominal inertias) closed around the weights file's generalized "
+        "plant at other pitch/roll inertias (`synthesis.analyze_points`: stability and the certified closed-loop "
+        f"H∞ norm, AB13DD and the own Hamiltonian bisection agreeing). Design level γ = "
+        f"{robustness['design_gamma']:.4g}; worst member: {robustness['worst']} "
+        f"(‖T‖∞ = {robustness['worst_norm']:.4g}, {robustness['worst_norm'] / robustness['nominal_norm'] - 1:+.1%} "
+        f"against the nominal {robustness['nominal_norm']:.4g}); every loop stable: "
+        f"{'yes' if robustness['all_stable'] else 'NO'}." + spread)
+    rows = [(label, f"{m['pitch_inertia']:.3g}", f"{m['roll_inertia']:.3g}", "yes" if m["stable"] else "NO",
+             f"{m['norm']:.4g}", f"{m['stability_margin']:.3g}") for label, m in robustness["members"].items()]
+    section.table(("member", "pitch inertia [kg m²]", "roll inertia [kg m²]", "stable", "‖T‖∞",
+                   "stability margin [1/s]"), rows)
+
+
 def tuned_claims(metrics: Mapping[str, Mapping[str, float]], vehicle: str, road: str) -> tuple[ClaimVerdict, ...]:
     """The paper's claims checked with the tuned H-infinity in the paper's scheme in the place of the shipped one.
 
@@ -432,7 +486,7 @@ def tuned_claims(metrics: Mapping[str, Mapping[str, float]], vehicle: str, road:
     :data:`TUNED_DESIGNS`; empty when it was not simulated.
     """
     labels = [label for label, (owner, _, scheme) in TUNED_DESIGNS.items()
-              if owner == vehicle and scheme == "model_following" and label in metrics]
+              if owner == vehicle and scheme == "model_following" and label in metrics and "tuned" in label]
     if not labels:
         return ()
     swapped = {label: values for label, values in metrics.items() if label != "Hinf"}
@@ -672,6 +726,13 @@ def reproduce(settings: ReproduceSettings | None = None, *, log: Callable[[str],
     timings["figures"] = figure_seconds
     if settings.bound:
         timings["bound"] = bound_seconds
+    robustness: dict[str, Any] = {}
+    if settings.inertia_band and "six_axle" in cached:
+        phase = time.perf_counter()
+        robustness = inertia_band_robustness(settings.designs["six_axle"], cached["six_axle"].record)
+        timings["inertia_band_analysis"] = time.perf_counter() - phase
+        say(f"inertia band: certified closed-loop norm of the 6-axle K up to {robustness['worst_norm']:.4g} "
+            f"({robustness['worst']}), nominal {robustness['nominal_norm']:.4g}")
 
     config = {
         "command": "semiactive reproduce" + (" --quick" if settings.quick else ""),
@@ -688,19 +749,23 @@ def reproduce(settings: ReproduceSettings | None = None, *, log: Callable[[str],
                          for vehicle, designs in fair.items()},
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
     }
+    if robustness:
+        config["inertia_band_robustness"] = robustness
     flags += [flag for run in runs for flag in run_flags(run)]
     results = make_results("reproduce_quick" if settings.quick else "reproduce", runs, config,
                            warnings=dict.fromkeys(flags))
     timings["total_before_report"] = time.perf_counter() - start
     output = ReproduceOutput(settings=settings, outcomes=tuple(outcomes), controllers=infos, results=results,
                              config=config, files=files, timings=timings, labels=labels,
-                             classical_labels=tuple(classical))
+                             classical_labels=tuple(classical), robustness=robustness)
     phase = time.perf_counter()
     report = build_report(output)
     if bounds:  # issue 9: the bound's section, added to the report
         from experiments.bound.reproduce_section import add_report_section
 
         add_report_section(report, bounds)
+    if robustness:  # issue 10: the certified H-inf norm of the 6-axle K over the inertia band
+        _add_robustness_section(report, robustness)
     if results.warnings:  # physically doubtful input (a custom --design): say so in the report too
         report.section("Plausibility flags").bullets(results.warnings)
     files.update(report.files())  # report.md, report.html and the report's own figures

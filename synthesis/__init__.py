@@ -15,5 +15,5 @@ from synthesis.symmetry import MirrorDesign, MirrorSplit, SymmetryError, hinfsyn
 from synthesis.transform import (DiscretizationResult, RecertificationResult, ReductionResult, SampleRateWarning,
                                  discretize, recertify, reduce)
 from synthesis.mixed import Channel, ChannelResult, H2Result, MixedResult, h2hinfsyn, h2syn
-from synthesis.analysis import AnalysisMember, RobustnessAnalysis, analyze, analyze_design
+from synthesis.analysis import AnalysisMember, RobustnessAnalysis, analyze, analyze_design, analyze_points
 from synthesis.discrete import DiscreteCertificate, DiscreteHinfResult, certify_discrete, dhinfsyn

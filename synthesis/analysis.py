@@ -24,7 +24,7 @@ import numpy as np
 from .certificate import Certificate, certify_closed_loop, single_blas_thread
 from .checks import partition_plant
 
-__all__ = ["AnalysisMember", "RobustnessAnalysis", "analyze", "analyze_design"]
+__all__ = ["AnalysisMember", "RobustnessAnalysis", "analyze", "analyze_design", "analyze_points"]
 
 
 @dataclass(frozen=True)
@@ -174,18 +174,42 @@ def analyze_design(design, parameter: str, values: Sequence[Any], *, tol: float 
     synthesis.DesignFileError
         Unknown parameter or invalid value (the field is named).
     """
-    from .design import build_generalized_plant, design_from_dict
-
     if not isinstance(values, Sequence) or isinstance(values, (str, bytes)) or not values:
         raise ValueError("values must be a non-empty list")
-    base = design.spec.model_dump(mode="python")
-    plants = {}
-    for value in values:
-        data = {**base, "plant": {**base["plant"], "parameters": {**base["plant"]["parameters"],
-                                                                    parameter: value}}}
-        spec = design_from_dict(data, source=f"analyze_design({parameter}={value!r})")
-        generalized = build_generalized_plant(spec)
-        plants[f"{parameter}={value:g}" if isinstance(value, (int, float)) else f"{parameter}={value}"] = \
-            generalized.P
-    g = design.generalized_plant
-    return analyze(design.K, plants, g.nmeas, g.ncon, tol=tol)
+    points = {(f"{parameter}={value:g}" if isinstance(value, (int, float)) else f"{parameter}={value}"):
+              {parameter: value} for value in values}
+    return analyze_points(design.spec, design.K, points, tol=tol)
+
+
+def analyze_points(spec, K, points: Mapping[str, Mapping[str, Any]], *, tol: float = 1e-6) -> RobustnessAnalysis:
+    """`analyze` one K over plant-parameter points of a weights file.
+
+    Parameters
+    ----------
+    spec : synthesis.design.DesignSpec
+        The weights file K was designed from.
+    K : control.StateSpace
+        Its controller (inputs the design's measurements, outputs its controls).
+    points : mapping label -> mapping parameter -> value
+        Each member is the weights file's generalized plant with those
+        ``plant.parameters`` overridden (several at once: e.g. pitch and roll inertia).
+
+    Raises
+    ------
+    ValueError
+        No points; synthesis.DesignFileError for an unknown parameter or invalid value.
+    """
+    from .design import build_generalized_plant, design_from_dict
+
+    if not isinstance(points, Mapping) or not points:
+        raise ValueError("points must be a non-empty mapping label -> {parameter: value}")
+    base = spec.model_dump(mode="python")
+    plants, partition = {}, None
+    for label, overrides in points.items():
+        if not isinstance(overrides, Mapping):
+            raise ValueError(f"points[{label!r}] must be a mapping parameter -> value")
+        data = {**base, "plant": {**base["plant"], "parameters": {**base["plant"]["parameters"], **overrides}}}
+        member = build_generalized_plant(design_from_dict(data, source=f"analyze_points({label})"))
+        plants[str(label)] = member.P
+        partition = (member.nmeas, member.ncon)
+    return analyze(K, plants, *partition, tol=tol)

@@ -57,3 +57,21 @@ def test_analyze_design_over_sprung_mass():
     assert out.all_stable and out.worst.norm >= d.certified_norm
     with pytest.raises(DesignFileError, match="plant.parameters.m_s: unknown parameter"):
         analyze_design(d, "m_s", [1.0])
+
+
+def test_analyze_points_overrides_several_parameters_at_once():
+    from synthesis import analyze_points
+
+    d = synthesize(shipped_design("quarter_car"))
+    out = analyze_points(d.spec, d.K, {"nominal": {}, "heavy, soft tyre": {"sprung_mass": 2700.0,
+                                                                          "tire_stiffness": 400_000.0},
+                                       "heavy": {"sprung_mass": 2700.0}})
+    assert [m.label for m in out.members] == ["nominal", "heavy, soft tyre", "heavy"]
+    # reference: the design's own certificate on its own loop
+    assert out.members[0].norm == pytest.approx(d.certified_norm, rel=1e-6)
+    # both overrides act: the member differs from the one with the mass alone
+    assert out.members[1].norm != pytest.approx(out.members[2].norm, rel=1e-6)
+    with pytest.raises(ValueError, match="points must be a non-empty mapping"):
+        analyze_points(d.spec, d.K, {})
+    with pytest.raises(DesignFileError, match="plant.parameters.m_s: unknown parameter"):
+        analyze_points(d.spec, d.K, {"x": {"m_s": 1.0}})

@@ -276,3 +276,17 @@ def test_tuned_claims_put_the_tuned_design_in_the_place_of_hinf():
     assert tuned["qc_hinf_pdd_rms"].verdict == "holds" and tuned["qc_hinf_pdd_rms"].measured == pytest.approx(0.12)
     assert tuned["qc_hinf_pdd_ap"].verdict == "direction only"  # 1.7 % < the claimed 23 %
     assert tuned_claims({k: v for k, v in metrics.items() if k != "Hinf_tuned"}, "quarter_car", "r") == ()
+
+
+@pytest.mark.slow  # a 6-axle synthesis and five 90-state certificates (~40 s here)
+def test_inertia_band_robustness_of_the_six_axle_k(tmp_path):
+    from experiments.cache import ControllerCache
+    from experiments.reproduce import inertia_band_robustness
+    from synthesis.design import shipped_design
+
+    record = ControllerCache(tmp_path, enabled=True).get(shipped_design("six_axle")).record
+    out = inertia_band_robustness(shipped_design("six_axle"), record)
+    assert set(out["members"]) == {"nominal", "low end", "high end", "low pitch, high roll", "high pitch, low roll"}
+    # reference: the nominal member is the design's own loop, certified by the synthesis
+    assert out["nominal_norm"] == pytest.approx(record.certified_norm, rel=1e-6)
+    assert out["worst_norm"] >= out["nominal_norm"] * (1 - 1e-9) and out["all_stable"]
