@@ -181,3 +181,35 @@ def test_dask_local_cluster_gives_the_serial_numbers(tmp_path):
     distributed = montecarlo(config, tmp_path / "dask", scheduler="local:2", jit=False, progress=False)
     assert distributed.rows == serial.rows
     assert Path(tmp_path / "dask" / "cases.csv").read_bytes() == Path(tmp_path / "serial" / "cases.csv").read_bytes()
+
+
+def test_sensor_noise_is_drawn_per_scenario_and_shared_by_every_controller(tmp_path):
+    noise = {"a_s": {"distribution": "uniform", "low": 0.05, "high": 0.2}, "v_def": 0.004}
+    config = study(sensor_noise=noise)
+    # a study without noise keeps its draws: the noise is drawn after everything else
+    plain = draw_scenario(study(), 2)
+    noisy = draw_scenario(config, 2)
+    assert (noisy.iso_class, noisy.speed, noisy.road_seed, noisy.variants) == \
+        (plain.iso_class, plain.speed, plain.road_seed, plain.variants)
+    assert 0.05 <= noisy.noise["a_s"] <= 0.2 and noisy.noise["v_def"] == 0.004 and noisy.noise_seed is not None
+    assert draw_scenario(config, 3).noise_seed != noisy.noise_seed
+    cases = scenario_cases(config, build_objects(config), noisy)
+    assert all(case.sensor_noise == cases[0].sensor_noise for case in cases)
+    assert dict(cases[0].sensor_noise.std) == noisy.noise and cases[0].sensor_noise.seed == noisy.noise_seed
+    rows = runner.run_chunk(config.model_dump_json(), 1)
+    clean = runner.run_chunk(study().model_dump_json(), 1)
+    by = lambda table: {(r["scenario"], r["controller"]): r for r in table}  # noqa: E731
+    noisy_rows, clean_rows = by(rows), by(clean)
+    assert noisy_rows[2, "passive"]["rms_accel"] == clean_rows[2, "passive"]["rms_accel"]  # reads no sensor
+    assert noisy_rows[2, "add"]["rms_accel"] != clean_rows[2, "add"]["rms_accel"]
+    assert noisy_rows[2, "add"]["noise_a_s"] == noisy.noise["a_s"]
+    assert runner.rows_from_csv(runner.rows_to_csv(rows).decode()) == rows
+
+
+def test_bad_sensor_noise_names_the_field():
+    with pytest.raises(ValueError, match=r"sensor_noise\.jerk: unknown measured quantity"):
+        study(sensor_noise={"jerk": 0.1})
+    config = study(sensor_noise={"a_s": {"distribution": "normal", "mean": 0.0, "std": 1.0}})
+    with pytest.raises(ValueError, match=r"sensor_noise\.a_s: scenario \d+ drew a standard deviation of -"):
+        for i in range(20):
+            draw_scenario(config, i)

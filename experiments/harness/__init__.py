@@ -20,7 +20,7 @@ from collections.abc import Sequence
 import numpy as np
 from threadpoolctl import ThreadpoolController
 
-from experiments.harness.case import SimulationCase
+from experiments.harness.case import SensorNoise, SimulationCase
 from experiments.harness.loop import LoopModel, SimulationDiverged, build_loop, check_step_size
 from experiments.harness.result import SimulationResult
 
@@ -133,5 +133,5 @@ def simulate_metrics(cases, **options):
     return batch_metrics(cases, **options)
 
 
-__all__ = ["ENGINES", "SimulationCase", "SimulationDiverged", "SimulationResult", "road_samples", "simulate",
+__all__ = ["ENGINES", "SensorNoise", "SimulationCase", "SimulationDiverged", "SimulationResult", "road_samples", "simulate",
            "simulate_metrics"]

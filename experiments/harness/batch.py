@@ -47,7 +47,7 @@ from experiments.harness import lanes
 from experiments.harness.case import SimulationCase
 from experiments.harness.casadi_engine import (PERIODS_PER_CALL, _evaluate, _identity, _build_period,
                                                compile_to_c, initial_state, parameter_vector)
-from experiments.harness.loop import LoopModel, SimulationDiverged, build_loop, check_step_size
+from experiments.harness.loop import LoopModel, SimulationDiverged, build_loop, check_step_size, noise_samples
 from experiments.metrics import PAPER_WINDOW, SWITCH_THRESHOLD_FRACTION, tustin_sos
 from plants.damper import SemiActiveDamper
 
@@ -361,7 +361,8 @@ def _key(case: SimulationCase, loop: LoopModel, mode: Hashable,
     controller = case.controller
     key = (signature, controller.structure_key(), _identity(controller.plant), _identity(controller.damper),
            _damper_key(case.damper), type(case.plant).__qualname__, tuple(case.plant.corners),
-           case.plant.body_acceleration_output, case.dt, case.steps_per_sample, mode)
+           case.plant.body_acceleration_output, case.dt, case.steps_per_sample,
+           () if case.sensor_noise is None else tuple(name for name, _ in case.sensor_noise.std), mode)
     return key, patterns
 
 
@@ -658,10 +659,11 @@ def _run_batch(group: _Group, cases: list[SimulationCase], loops: list[LoopModel
         raise RuntimeError(f"batch state has {state.shape[0]} rows, the compiled function {n_s}")
     params = np.asfortranarray(np.column_stack([_case_parameters(case, loop, group, window)
                                                 for case, loop, window in zip(cases, loops, windows)]))
+    noise = [noise_samples(case, loop) for case, loop in zip(cases, loops)]  # (n_samples, n_noise) each
     if group.kernel is not None:
-        final = _run_lanes(group.kernel, cases, [found[key] for key in keys], state, params, threads, pool)
+        final = _run_lanes(group.kernel, cases, [found[key] for key in keys], noise, state, params, threads, pool)
     else:
-        final = _run_chunks(group, cases, [found[key] for key in keys], state, params, threads)
+        final = _run_chunks(group, cases, [found[key] for key in keys], noise, state, params, threads)
     stream = group.stream
     for b, (case, window) in enumerate(zip(cases, windows)):
         acc = final[group.n_loop:, b]
@@ -671,8 +673,9 @@ def _run_batch(group: _Group, cases: list[SimulationCase], loops: list[LoopModel
         results[indices[b]] = stream.metrics(acc, case, window, group.has)
 
 
-def _run_lanes(kernel: lanes.LaneKernel, cases: list[SimulationCase], roads: list[np.ndarray], state: np.ndarray,
-               params: np.ndarray, threads: int, pool: ThreadPoolExecutor | None) -> np.ndarray:
+def _run_lanes(kernel: lanes.LaneKernel, cases: list[SimulationCase], roads: list[np.ndarray],
+               noise: list[np.ndarray], state: np.ndarray, params: np.ndarray, threads: int,
+               pool: ThreadPoolExecutor | None) -> np.ndarray:
     """Final states (n_s, n_cases) by the lane kernel: the cases in groups of ``kernel.lanes`` (the last
     group padded with copies of the last case), the groups shared among ``threads`` C calls."""
     n_cases, width = len(cases), kernel.lanes
@@ -680,6 +683,7 @@ def _run_lanes(kernel: lanes.LaneKernel, cases: list[SimulationCase], roads: lis
     pad = n_groups * width - n_cases
     order = list(range(n_cases)) + [n_cases - 1] * pad
     roads = [np.ascontiguousarray(roads[i], dtype=float) for i in order]
+    noise = [np.ascontiguousarray(noise[i], dtype=float) for i in order]
     last = np.array([roads[i].shape[0] - 1 for i in range(len(order))], dtype=np.int64)
     # (n, n_cases) -> (n_groups, n, lanes)
     grouped = lambda a: np.ascontiguousarray(a[:, order].reshape(a.shape[0], n_groups, width).transpose(1, 0, 2))  # noqa: E731
@@ -687,34 +691,38 @@ def _run_lanes(kernel: lanes.LaneKernel, cases: list[SimulationCase], roads: lis
     m = cases[0].steps_per_sample
     n_periods = max(-(-(case.n_steps + 1) // m) for case in cases)
     shares = np.array_split(np.arange(n_groups), min(threads, n_groups))
-    run = lambda g: kernel.run(s0[g[0]:g[-1] + 1], p[g[0]:g[-1] + 1],  # noqa: E731
-                               roads[g[0] * width:(g[-1] + 1) * width], last[g[0] * width:(g[-1] + 1) * width],
-                               n_periods)
+    lanes_of = lambda g: slice(g[0] * width, (g[-1] + 1) * width)  # noqa: E731
+    run = lambda g: kernel.run(s0[g[0]:g[-1] + 1], p[g[0]:g[-1] + 1], roads[lanes_of(g)],  # noqa: E731
+                               last[lanes_of(g)], n_periods, noise[lanes_of(g)])
     parts = list(pool.map(run, shares)) if pool is not None and len(shares) > 1 else [run(g) for g in shares]
     final = np.concatenate(parts, axis=0)  # (n_groups, n_s, lanes)
     return final.transpose(1, 0, 2).reshape(final.shape[1], n_groups * width)[:, :n_cases]
 
 
-def _run_chunks(group: _Group, cases: list[SimulationCase], sampled: list[np.ndarray], state: np.ndarray,
-                params: np.ndarray, threads: int) -> np.ndarray:
+def _run_chunks(group: _Group, cases: list[SimulationCase], sampled: list[np.ndarray], noise: list[np.ndarray],
+                state: np.ndarray, params: np.ndarray, threads: int) -> np.ndarray:
     """Final states (n_s, n_cases) by CasADi's chunk function mapped over the cases."""
     n_cases = len(cases)
     m = cases[0].steps_per_sample
     n_calls = max(-(-(-(-(case.n_steps + 1) // m)) // PERIODS_PER_CALL) for case in cases)
     n_needed = n_calls * PERIODS_PER_CALL * m + 1
     roads = [np.vstack([road, np.repeat(road[-1:], n_needed - road.shape[0], axis=0)]) for road in sampled]
+    n_periods = n_calls * PERIODS_PER_CALL
+    noise = [np.vstack([rows, np.zeros((n_periods - rows.shape[0], rows.shape[1]))]) for rows in noise]
     n_s = state.shape[0]
     mapped = _mapped(group.chunk, n_cases, threads)
     W = PERIODS_PER_CALL
     index = np.arange(W)[:, None] * m + np.arange(m + 1)[None, :]  # step indices of a chunk's road blocks
     times_all = np.arange(n_calls * W) * m * cases[0].dt
     n_r = group.chunk.size1_in(1)
-    blocks = np.empty((n_cases, W, m + 1, roads[0].shape[1]))
+    n_road = (m + 1) * roads[0].shape[1]
+    blocks = np.empty((n_cases, W, n_r))  # per case and period: the road of its steps, then the sample's noise
     out = np.zeros((n_s, n_cases), order="F")
     times = np.empty((n_cases, W))
     for j in range(n_calls):
         for b, road in enumerate(roads):
-            blocks[b] = road[j * W * m + index]
+            blocks[b, :, :n_road] = road[j * W * m + index].reshape(W, n_road)
+            blocks[b, :, n_road:] = noise[b][j * W:(j + 1) * W]
         times[:] = times_all[j * W:(j + 1) * W]
         _evaluate(mapped, (state, _as_fortran(blocks, n_r, n_cases * W), times.reshape(1, -1), params), (out,))
         state, out = out, state
@@ -722,7 +730,7 @@ def _run_chunks(group: _Group, cases: list[SimulationCase], sampled: list[np.nda
 
 
 def _as_fortran(blocks: np.ndarray, rows: int, columns: int) -> np.ndarray:
-    """The C-ordered (cases, periods, m + 1, corners) road blocks seen as the (rows, columns) Fortran
+    """The C-ordered (cases, periods, (m + 1) corners + noise) road blocks seen as the (rows, columns) Fortran
     matrix the mapped function reads (column = case * periods + period, corner fastest): no copy."""
     return np.ndarray((rows, columns), dtype=float, buffer=blocks, order="F")
 

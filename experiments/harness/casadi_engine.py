@@ -46,7 +46,7 @@ from controllers.ops import CASADI, NUMPY
 from experiments.harness.case import SimulationCase
 from experiments.harness.loop import (LoopModel, loop_matrix, check_controller_output, check_finite, command_map_force,
                                       continuous_command, controller_dt_of, damper_step, derivative,
-                                      held_added_force, initial_coefficient, measure)
+                                      held_added_force, initial_coefficient, measure, noise_samples, noise_signals)
 from experiments.harness.result import SimulationResult, assemble
 
 #: Compiled (structure -> CasADi function) entries kept.
@@ -71,8 +71,10 @@ _MAX_GROUP_ENTRIES = 32 * 1024 * 1024
 def structure_key(case: SimulationCase, jit: bool) -> Hashable:
     """What a compiled function depends on (everything except roads and controller parameters)."""
     controller = case.controller  # with the plant and damper it was built for (their constants are in the graph)
+    noisy = () if case.sensor_noise is None else tuple(name for name, _ in case.sensor_noise.std)
     return (_identity(case.plant), _identity(case.damper), controller.structure_key(),
-            _identity(controller.plant), _identity(controller.damper), case.dt, case.steps_per_sample, bool(jit))
+            _identity(controller.plant), _identity(controller.damper), case.dt, case.steps_per_sample, noisy,
+            bool(jit))
 
 
 def _identity(value: Any) -> Hashable:
@@ -130,8 +132,9 @@ def _build_period(case: SimulationCase, loop: LoopModel, kind: Any = ca.SX, *, d
     n_loop = n_s
     if stream is not None:
         n_s += stream.size
+    noisy = noise_signals(case, loop)
     s = kind.sym("s", n_s)
-    roads = kind.sym("r", n_c * (m + 1))
+    roads = kind.sym("r", n_c * (m + 1) + len(noisy))  # road at the period's steps, then the sample's noise
     t0 = kind.sym("t0")
     layout = _parameter_layout(case)
     symbols, params = [], {}
@@ -152,7 +155,8 @@ def _build_period(case: SimulationCase, loop: LoopModel, kind: Any = ca.SX, *, d
 
     if commanded:  # the force acting at t_k is the continuous command there
         added = command_map_force(CASADI, loop, x, xc, road[0])
-    measurement = measure(CASADI, loop, x, xc, road[0], previous, t0, controller_dt_of(case), added)
+    noise = tuple((name, roads[n_c * (m + 1) + q]) for q, name in enumerate(noisy))
+    measurement = measure(CASADI, loop, x, xc, road[0], previous, t0, controller_dt_of(case), added, noise)
     output = controller.update(CASADI, params, state, measurement)
     command = kind(output.command)
     next_state = kind(output.state) if n_d else kind(0, 1)
@@ -278,7 +282,9 @@ def _inputs(case: SimulationCase, loop: LoopModel, road: np.ndarray, n_periods: 
     padded = np.vstack([road, np.repeat(road[-1:], n_needed - road.shape[0], axis=0)])
     # Column j holds r_{jm} ... r_{jm+m}, corner-fastest.
     index = np.arange(n_periods)[:, None] * m + np.arange(m + 1)[None, :]
-    blocks = np.asfortranarray(padded[index].reshape(n_periods, (m + 1) * n_c).T)
+    noise = noise_samples(case, loop)  # one row per sample, zeros past the last
+    noise = np.vstack([noise, np.zeros((n_periods - noise.shape[0], noise.shape[1]))])
+    blocks = np.asfortranarray(np.hstack([padded[index].reshape(n_periods, (m + 1) * n_c), noise]).T)
     s0 = initial_state(case, loop)
     times = np.asfortranarray((np.arange(n_periods) * m * case.dt)[None, :])
     params = np.asfortranarray(np.repeat(parameter_vector(case)[:, None], n_periods, axis=1))

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from controllers.base import Controller
 from plants.validation import require_positive
@@ -40,6 +43,71 @@ def _whole_steps(field: str, value: float, dt: float) -> int:
     return int(count)
 
 
+@dataclass(frozen=True)
+class SensorNoise:
+    """White Gaussian noise added to the sampled measurements a controller reads.
+
+    At every controller sample, ``std[q] * N(0, 1)`` is added to signal ``q``
+    (a per-corner quantity such as ``a_s`` or ``v_def``: every corner, each
+    with its own draws; or a plant output or state name) before the law's
+    ``update`` sees it. The plant, the damper and the ride metrics see the
+    true signals, and so does a law's continuous part
+    (``ContinuousDynamics``, e.g. an accelerometer integrator), which is
+    driven inside the integrator. The draws are
+    ``numpy.random.default_rng(seed).standard_normal((n_samples, n_signals))``
+    in the order of :meth:`signals`: the same seed gives every controller the
+    same noise (common random numbers).
+
+    Parameters
+    ----------
+    std : mapping of str to float
+        Standard deviation per signal [the signal's unit: m/s^2, m/s, m, N], >= 0.
+    seed : int
+        Seed of the draws, >= 0.
+    """
+
+    std: Any
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.std, Mapping) and not isinstance(self.std, tuple):
+            raise ValueError(f"sensor_noise.std must be a mapping of signal name -> std, got {self.std!r}")
+        pairs = tuple(sorted(dict(self.std).items()))
+        for name, value in pairs:
+            if not isinstance(name, str) or not name:
+                raise ValueError(f"sensor_noise.std: signal names must be non-empty strings, got {name!r}")
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+                    or value < 0:
+                raise ValueError(f"sensor_noise.std.{name}: must be a finite number >= 0, got {value!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"sensor_noise.seed must be an integer >= 0, got {self.seed!r}")
+        object.__setattr__(self, "std", tuple((name, float(value)) for name, value in pairs))
+
+    def signals(self, corner_names: Mapping[str, Sequence[str]], known: Sequence[str]) -> list[tuple[str, float]]:
+        """(signal name, std) of every noisy signal: quantities expanded per corner, in ``std`` order.
+
+        Raises
+        ------
+        ValueError
+            A name that is neither a per-corner quantity (``corner_names``) nor in ``known``.
+        """
+        out = []
+        for name, value in self.std:
+            if name in corner_names:
+                out += [(signal, value) for signal in corner_names[name]]
+            elif name in known:
+                out.append((name, value))
+            else:
+                raise ValueError(f"sensor_noise: unknown signal {name!r}; valid: per-corner quantities "
+                                 f"{sorted(corner_names)} or a plant signal {sorted(known)}")
+        return out
+
+    def samples(self, n_samples: int, stds: Sequence[float]) -> np.ndarray:
+        """The draws times the standard deviations, shape (n_samples, len(stds))."""
+        rng = np.random.default_rng(self.seed)
+        return rng.standard_normal((n_samples, len(stds))) * np.asarray(stds, dtype=float)[None, :]
+
+
 @dataclass(frozen=True, eq=False)
 class SimulationCase:
     """One closed-loop simulation.
@@ -69,6 +137,8 @@ class SimulationCase:
         1e-3 s = 1 kHz); None runs the controller at every integration step.
     name : str or None
         Label; default ``"<plant>/<controller>/<road>"``.
+    sensor_noise : SensorNoise or None
+        Noise on the sampled measurements the controller reads (None: exact).
     """
 
     plant: Any
@@ -79,6 +149,7 @@ class SimulationCase:
     dt: float = 1e-4
     controller_dt: float | None = 1e-3
     name: str | None = None
+    sensor_noise: SensorNoise | None = None
 
     def __post_init__(self) -> None:
         for field, needed in (("plant", ("linear_model", "n_corners", "corners", "corner_signals")),
@@ -121,6 +192,8 @@ class SimulationCase:
             controller_dt = require_positive("controller_dt", self.controller_dt)
             object.__setattr__(self, "controller_dt", controller_dt)
             _whole_steps("controller_dt", controller_dt, dt)
+        if self.sensor_noise is not None and not isinstance(self.sensor_noise, SensorNoise):
+            raise ValueError(f"sensor_noise must be a SensorNoise or None, got {self.sensor_noise!r}")
         if self.name is None:
             label = (f"{getattr(self.plant, 'name', 'plant')}/{getattr(self.controller, 'name', 'controller')}"
                      f"/{getattr(self.road, 'name', 'road')}")
@@ -137,6 +210,11 @@ class SimulationCase:
     def steps_per_sample(self) -> int:
         """Integration steps per controller sample (1 if ``controller_dt`` is None)."""
         return 1 if self.controller_dt is None else _whole_steps("controller_dt", self.controller_dt, self.dt)
+
+    @property
+    def n_samples(self) -> int:
+        """Number of controller samples (at steps 0, m, 2m, ... <= n_steps)."""
+        return self.n_steps // self.steps_per_sample + 1
 
     def time(self):
         """Sample times [s], shape (n_steps + 1,)."""

@@ -97,11 +97,13 @@ def generate(period: ca.Function, *, lanes: int, steps_per_sample: int, dt: floa
                               double *s_end,      /* (n_groups, n_s, LANES) */
                               const double *p,    /* (n_groups, n_p, LANES) */
                               const double *const *roads,  /* n_groups * LANES arrays (rows, n_corners) */
-                              const long long *last)       /* last road row of every lane */
+                              const long long *last,       /* last road row of every lane */
+                              const double *const *noise)  /* n_groups * LANES arrays (samples, n_noise) */
 
     runs ``n_periods`` periods; period ``j`` starts at ``t0 = (j * m) * dt`` and reads road rows
     ``j m ... j m + m`` of each lane, clamped to that lane's last row (the padding of a shorter
-    case: the road held at its last value, metrics masked by the period itself).
+    case: the road held at its last value, metrics masked by the period itself), then the
+    measurement noise of sample ``j`` (the period's road input ends with it; none without noise).
     """
     if period.n_in() != 4 or period.n_out() != 1:
         raise UnsupportedPeriod("the lane generator expects a period (s, r, t0, p) -> s_next")
@@ -112,8 +114,9 @@ def generate(period: ca.Function, *, lanes: int, steps_per_sample: int, dt: floa
         raise UnsupportedPeriod("period output is not dense")
     n_s, n_r, n_p = period.nnz_in(0), period.nnz_in(1), period.nnz_in(3)
     m, n_c = int(steps_per_sample), int(n_corners)
-    if n_r != n_c * (m + 1):
-        raise UnsupportedPeriod(f"period road input has {n_r} entries, expected {n_c * (m + 1)}")
+    n_noise = n_r - n_c * (m + 1)  # the road of the period's steps, then the sample's measurement noise
+    if n_noise < 0:
+        raise UnsupportedPeriod(f"period road input has {n_r} entries, expected at least {n_c * (m + 1)}")
     inputs = ("s[{1}]", "r[{1}]", "SPLAT(t0)", "p[{1}]")
     body = []
     for k in range(period.n_instructions()):
@@ -149,6 +152,7 @@ def generate(period: ca.Function, *, lanes: int, steps_per_sample: int, dt: floa
 #define NP {n_p}
 #define M {m}
 #define NC {n_c}
+#define NN {n_noise}
 typedef double vd __attribute__((vector_size(LANES * 8)));
 typedef long long vl __attribute__((vector_size(LANES * 8)));
 static const vd ONE = {{{", ".join(["1.0"] * lanes)}}};
@@ -168,7 +172,8 @@ static inline void period(const vd *s, vd *sn, const vd *r, double t0, const vd 
 }}
 
 void semiactive_lanes(long long n_groups, long long n_periods, const double *s0, double *s_end,
-                      const double *p_in, const double *const *roads, const long long *last) {{
+                      const double *p_in, const double *const *roads, const long long *last,
+                      const double *const *noises) {{
     static const double dt = {_literal(dt)};
     long long g, j;
     int i, c, l;
@@ -176,6 +181,7 @@ void semiactive_lanes(long long n_groups, long long n_periods, const double *s0,
         vd s[NS], sn[NS], r[NR], p[NP];
         const double *const *road = roads + g * LANES;
         const long long *end = last + g * LANES;
+        const double *const *noise = NN > 0 ? noises + g * LANES : 0;
         memcpy(s, s0 + g * NS * LANES, sizeof s);
         memcpy(p, p_in + g * NP * LANES, sizeof p);
         for (j = 0; j < n_periods; ++j) {{
@@ -185,6 +191,10 @@ void semiactive_lanes(long long n_groups, long long n_periods, const double *s0,
                     const double *at = road[l] + (row < end[l] ? row : end[l]) * NC;
                     for (c = 0; c < NC; ++c) r[i * NC + c][l] = at[c];
                 }}
+            }}
+            for (l = 0; l < LANES && NN > 0; ++l) {{  /* the sample's noise (held at the last sample) */
+                long long sample = j < end[l] / M ? j : end[l] / M;
+                for (c = 0; c < NN; ++c) r[NC * (M + 1) + c][l] = noise[l][sample * NN + c];
             }}
             period(s, sn, r, (double)(j * M) * dt, p);
             memcpy(s, sn, sizeof s);
@@ -226,9 +236,10 @@ class LaneKernel:
     n_p: int
     steps_per_sample: int
     n_corners: int
+    n_noise: int = 0
 
     def run(self, s0: np.ndarray, p: np.ndarray, roads: Sequence[np.ndarray], last: np.ndarray,
-            n_periods: int) -> np.ndarray:
+            n_periods: int, noise: Sequence[np.ndarray] | None = None) -> np.ndarray:
         """Final states of every lane group.
 
         Parameters
@@ -239,6 +250,9 @@ class LaneKernel:
         last : ndarray of int64, shape (n_groups * lanes,)
             Last valid road row of every lane.
         n_periods : int
+        noise : sequence of ndarray or None
+            ``n_groups * lanes`` arrays (n_samples, n_noise), C-contiguous float64, or None
+            (the period reads no noise).
 
         Returns
         -------
@@ -257,10 +271,20 @@ class LaneKernel:
         s0 = np.ascontiguousarray(s0, dtype=float)
         p = np.ascontiguousarray(p, dtype=float)
         last = np.ascontiguousarray(last, dtype=np.int64)
+        if self.n_noise:
+            if noise is None or len(noise) != len(roads):
+                raise RuntimeError("lane kernel: one noise array per lane expected")
+            for rows, end in zip(noise, last):
+                if rows.dtype != np.float64 or not rows.flags.c_contiguous or rows.ndim != 2 \
+                        or rows.shape[1] != self.n_noise or rows.shape[0] <= end // self.steps_per_sample:
+                    raise RuntimeError("lane kernel: noise arrays must be C-contiguous float64 (samples, n_noise)")
+            noise_pointers = (ctypes.c_void_p * len(noise))(*(rows.ctypes.data for rows in noise))
+        else:
+            noise_pointers = None
         out = np.empty_like(s0)
         pointers = (ctypes.c_void_p * len(roads))(*(road.ctypes.data for road in roads))
         self.function(ctypes.c_longlong(n_groups), ctypes.c_longlong(n_periods), s0.ctypes.data,
-                      out.ctypes.data, p.ctypes.data, pointers, last.ctypes.data)
+                      out.ctypes.data, p.ctypes.data, pointers, last.ctypes.data, noise_pointers)
         return out
 
 
@@ -303,6 +327,7 @@ def compile_kernel(period: ca.Function, *, steps_per_sample: int, dt: float, n_c
     function = handle.semiactive_lanes
     function.restype = None
     function.argtypes = [ctypes.c_longlong, ctypes.c_longlong, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
-                         ctypes.c_void_p, ctypes.c_void_p]
+                         ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
     return LaneKernel(function=function, library=handle, lanes=lanes, n_s=period.nnz_in(0), n_p=period.nnz_in(3),
-                      steps_per_sample=int(steps_per_sample), n_corners=int(n_corners))
+                      steps_per_sample=int(steps_per_sample), n_corners=int(n_corners),
+                      n_noise=period.nnz_in(1) - int(n_corners) * (int(steps_per_sample) + 1))

@@ -289,10 +289,27 @@ def loop_matrix(ops: Ops, value: Any) -> Any:
 
 
 # -- the per-step semantics, written once for both engines ---------------------------------------
+def noise_signals(case: Any, loop: LoopModel) -> tuple[str, ...]:
+    """Names of the signals ``case.sensor_noise`` acts on, in the order of its draws (() without noise)."""
+    if case.sensor_noise is None:
+        return ()
+    return tuple(name for name, _ in case.sensor_noise.signals(loop.corner_names,
+                                                               loop.output_names + loop.state_names))
+
+
+def noise_samples(case: Any, loop: LoopModel) -> np.ndarray:
+    """The measurement noise of every controller sample, shape (case.n_samples, len(noise_signals))."""
+    if case.sensor_noise is None:
+        return np.zeros((case.n_samples, 0))
+    pairs = case.sensor_noise.signals(loop.corner_names, loop.output_names + loop.state_names)
+    return case.sensor_noise.samples(case.n_samples, [std for _, std in pairs])
+
+
 def measure(ops: Ops, loop: LoopModel, x: Any, xc: Any, road: Any, damping: Any, time: Any,
-            sample_time: float, added_force: Any = None) -> Measurement:
+            sample_time: float, added_force: Any = None, noise: Any = None) -> Measurement:
     """Measurement at a sample instant: outputs with the force acting just before it
-    (``damping * v_def + added_force``; ``added_force`` None: no additive force)."""
+    (``damping * v_def + added_force``; ``added_force`` None: no additive force), plus ``noise``
+    (pairs (signal name, value) added to the signals the controller reads; None: none)."""
     force = damping * ops.matvec(loop_matrix(ops, loop.C_v), x)
     if added_force is not None:
         force = force + added_force
@@ -300,6 +317,8 @@ def measure(ops: Ops, loop: LoopModel, x: Any, xc: Any, road: Any, damping: Any,
         + ops.matvec(loop_matrix(ops, loop.D_u), force)
     signals = {name: x[i] for i, name in enumerate(loop.state_names)}
     signals.update({name: y[i] for i, name in enumerate(loop.output_names)})
+    for name, value in noise or ():
+        signals[name] = signals[name] + value
     return Measurement(time=time, sample_time=sample_time, signals=signals, road=road, damping=damping,
                        continuous_state=xc, ops=ops, corner_names=loop.corner_names)
 

@@ -30,7 +30,7 @@ from controllers.ops import NUMPY
 from experiments.harness.case import SimulationCase
 from experiments.harness.loop import (LoopModel, adds_force, build_loop, check_controller_output, check_finite,
                                       command_map_force, continuous_command, controller_dt_of, damper_step,
-                                      initial_coefficient, measure)
+                                      initial_coefficient, measure, noise_samples, noise_signals)
 from experiments.harness.result import SimulationResult, assemble
 
 #: Cached step maps per case before the cache is emptied (bounds memory for continuous laws).
@@ -93,12 +93,14 @@ def simulate_numpy(case: SimulationCase, road: np.ndarray, loop: LoopModel | Non
     previous = initial_coefficient(damper, controller, n_c)  # before t = 0 (zero motion: it exerts no force)
     previous_added = np.zeros(n_c) if added else None
     command = None
+    noisy, noise = noise_signals(case, loop), noise_samples(case, loop)
     for k in range(n_t):
         x, xc = z[:n_x], z[n_x:]
         if commanded:  # the force acting at t_k is the continuous command there
             previous_added = command_map_force(NUMPY, loop, x, xc, road[k])
         if k % m == 0:
-            measurement = measure(NUMPY, loop, x, xc, road[k], previous, k * dt, sample_time, previous_added)
+            measurement = measure(NUMPY, loop, x, xc, road[k], previous, k * dt, sample_time, previous_added,
+                                  tuple(zip(noisy, noise[k // m])))
             output = controller.update(NUMPY, params, state, measurement)
             command = np.asarray(output.command, dtype=float).reshape(-1)
             state = np.asarray(output.state, dtype=float).reshape(-1)

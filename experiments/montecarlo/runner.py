@@ -83,7 +83,7 @@ def rows_from_csv(data: str) -> list[dict[str, Any]]:
         for key, value in row.items():
             if key in ("controller", "iso_class"):
                 parsed[key] = value
-            elif key in ("scenario", "road_seed"):
+            elif key in ("scenario", "road_seed", "noise_seed"):
                 parsed[key] = int(value)
             else:
                 parsed[key] = float(value)

@@ -19,6 +19,7 @@ import numpy as np
 import controllers
 from experiments.config import build_vehicle
 from experiments.harness import SimulationCase
+from experiments.harness.case import SensorNoise
 from experiments.montecarlo.study import (DAMPER_BANDWIDTH, Choice, Fixed, LogNormal, Normal, StudyConfig, Uniform)
 from plants.roads import ISO8608Road
 
@@ -38,6 +39,10 @@ class Scenario:
         Seed of the road's random phases.
     variants : dict[str, float]
         Drawn variant values by name (plant fields, ``damper_bandwidth_hz`` [Hz]).
+    noise : dict[str, float]
+        Sensor-noise standard deviation per measured quantity (empty: no noise).
+    noise_seed : int or None
+        Seed of the noise sequence (None without noise).
     """
 
     index: int
@@ -45,11 +50,16 @@ class Scenario:
     speed: float
     road_seed: int
     variants: dict[str, float]
+    noise: dict[str, float] = dataclasses.field(default_factory=dict)
+    noise_seed: int | None = None
 
     def columns(self) -> dict[str, Any]:
-        """The scenario's columns in the per-case table."""
+        """The scenario's columns in the per-case table (noise: ``noise_<quantity>`` and ``noise_seed``)."""
+        noise = {f"noise_{name}": value for name, value in self.noise.items()}
+        if self.noise_seed is not None:
+            noise["noise_seed"] = self.noise_seed
         return {"scenario": self.index, "iso_class": self.iso_class, "speed": self.speed,
-                "road_seed": self.road_seed, **self.variants}
+                "road_seed": self.road_seed, **self.variants, **noise}
 
 
 def _draw(distribution: Any, rng: np.random.Generator) -> Any:
@@ -100,7 +110,17 @@ def draw_scenario(study: StudyConfig, index: int) -> Scenario:
             raise ValueError(f"variants.{name}: scenario {index} drew {value:.6g}; it must be > 0 "
                              f"(a physical quantity: narrow the distribution)")
         variants[name] = value
-    return Scenario(index=index, iso_class=iso_class, speed=speed, road_seed=road_seed, variants=variants)
+    # drawn after everything else, so a study without noise keeps its draws
+    noise = {}
+    for name in sorted(study.sensor_noise):
+        value = float(_draw(study.sensor_noise[name], rng))
+        if not value >= 0:
+            raise ValueError(f"sensor_noise.{name}: scenario {index} drew a standard deviation of {value:.6g}; "
+                             f"it must be >= 0 (narrow the distribution)")
+        noise[name] = value
+    noise_seed = int(rng.integers(0, 2**31 - 1)) if noise else None
+    return Scenario(index=index, iso_class=iso_class, speed=speed, road_seed=road_seed, variants=variants,
+                    noise=noise, noise_seed=noise_seed)
 
 
 @dataclass(frozen=True)
@@ -143,6 +163,8 @@ def scenario_cases(study: StudyConfig, objects: StudyObjects, scenario: Scenario
                        seed=scenario.road_seed, right_track=roads.right_track,
                        name=f"iso8608_{scenario.iso_class}_{scenario.index}", **extra)
     simulation = study.simulation
+    noise = SensorNoise(scenario.noise, seed=scenario.noise_seed) if scenario.noise else None
     return [SimulationCase(plant, damper, controller, road, duration=simulation.duration, dt=simulation.dt,
-                           controller_dt=simulation.controller_dt, name=f"scenario{scenario.index}/{label}")
+                           controller_dt=simulation.controller_dt, name=f"scenario{scenario.index}/{label}",
+                           sensor_noise=noise)
             for label, controller in objects.controllers]

@@ -20,6 +20,9 @@ numbers)::
       sprung_mass: {distribution: normal, mean: 2250, std: 150}      # [kg]
       tire_stiffness: {distribution: uniform, low: 4.5e5, high: 5.5e5}
       damper_bandwidth_hz: {distribution: uniform, low: 10, high: 50}
+    sensor_noise:                          # optional: std of white noise on the sampled measurements
+      a_s: {distribution: uniform, low: 0.0, high: 0.2}              # [m/s^2], every corner
+      v_def: 0.005                                                    # [m/s]
     simulation: {duration: 5.0, dt: 1.0e-4, controller_dt: 1.0e-3}
     chunk_size: 20                         # scenarios per chunk (a resumable unit, a Dask task)
 
@@ -34,6 +37,12 @@ adds ``pitch_inertia``, ``roll_inertia``; per-axle fields get one draw for
 every axle) and ``damper_bandwidth_hz`` (a first-order damper lag, [Hz]).
 Physical quantities must come out positive: a draw that does not is an error
 naming the field and the scenario.
+
+``sensor_noise`` maps a measured per-corner quantity (:data:`NOISE_QUANTITIES`)
+to the standard deviation of white Gaussian noise added to it at every
+controller sample (:class:`experiments.harness.case.SensorNoise`), drawn per
+scenario (>= 0); the noise sequence has its own seed per scenario, so every
+controller reads the same noise. The plant and the metrics see the true signals.
 """
 
 from __future__ import annotations
@@ -53,6 +62,8 @@ from plants.roads import ISO8608_CLASSES, RIGHT_TRACK_MODELS
 
 #: Name of the damper-lag variant (not a plant field).
 DAMPER_BANDWIDTH = "damper_bandwidth_hz"
+#: Per-corner quantities a study may put sensor noise on (the plants' measured outputs).
+NOISE_QUANTITIES = ("a_s", "a_u", "x_def", "v_def", "tire_defl", "tire_force")
 
 
 class _Strict(BaseModel):
@@ -161,10 +172,11 @@ class StudyConfig(_Strict):
     controllers: Annotated[list[ControllerConfig], Field(min_length=1)]
     roads: RoadsConfig
     variants: dict[str, Distribution] = Field(default_factory=dict)
+    sensor_noise: dict[str, Distribution] = Field(default_factory=dict)
     simulation: SimulationConfig
     chunk_size: Annotated[int, Field(ge=1)] = 20
 
-    @field_validator("variants", mode="before")
+    @field_validator("variants", "sensor_noise", mode="before")
     @classmethod
     def _bare(cls, value: Any) -> Any:
         return {key: _as_distribution(item) for key, item in value.items()} if isinstance(value, dict) else value
@@ -183,6 +195,12 @@ class StudyConfig(_Strict):
             if isinstance(distribution, Choice) and any(isinstance(v, str) for v in distribution.values) \
                     or isinstance(distribution, Fixed) and isinstance(distribution.value, str):
                 raise ValueError(f"variants.{name}: values must be numbers")
+        for name, distribution in self.sensor_noise.items():
+            if name not in NOISE_QUANTITIES:
+                raise ValueError(f"sensor_noise.{name}: unknown measured quantity; valid: {', '.join(NOISE_QUANTITIES)}")
+            if isinstance(distribution, Choice) and any(isinstance(v, str) for v in distribution.values) \
+                    or isinstance(distribution, Fixed) and isinstance(distribution.value, str):
+                raise ValueError(f"sensor_noise.{name}: values must be numbers")
         return self
 
     def fingerprint(self) -> str:
