@@ -213,3 +213,21 @@ def test_bad_sensor_noise_names_the_field():
     with pytest.raises(ValueError, match=r"sensor_noise\.a_s: scenario \d+ drew a standard deviation of -"):
         for i in range(20):
             draw_scenario(config, i)
+
+
+def test_parquet_table_reads_back_as_the_csv_rows(monkeypatch):
+    pq = pytest.importorskip("pyarrow.parquet")
+    import io
+
+    from experiments.montecarlo import outputs
+
+    config = study(sensor_noise={"a_s": 0.1})
+    rows = runner.run_chunk(config.model_dump_json(), 0)
+    table = pq.read_table(io.BytesIO(outputs.parquet_table(rows)))
+    assert table.column_names == list(rows[0])
+    assert str(table.schema.field("controller").type) == "string"
+    assert str(table.schema.field("noise_seed").type) == "int64"
+    assert table.to_pylist() == rows == runner.rows_from_csv(runner.rows_to_csv(rows).decode())
+    monkeypatch.setitem(sys.modules, "pyarrow", None)  # as if it were not installed
+    with pytest.raises(ValueError, match=r"parquet: writing cases.parquet needs pyarrow"):
+        outputs.parquet_table(rows)

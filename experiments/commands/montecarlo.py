@@ -4,7 +4,8 @@ Runs the study (:mod:`experiments.montecarlo`) in resumable chunks -- in this
 process, on a Dask ``LocalCluster`` (``--scheduler local:2``) or on a running
 Dask scheduler (``--scheduler tcp://HOST:8786``) -- and writes ``DIR/cases.csv``,
 ``summary.csv``, ``comparisons.csv``, ``results.json``, ``plots/`` and
-``report.md`` / ``report.html``, all at once when every chunk is done.
+``report.md`` / ``report.html`` (``--parquet``: ``cases.parquet`` too), all at once
+when every chunk is done.
 Finished chunks are kept in ``DIR.partial/`` until then: rerunning the same
 command after an interruption resumes there.
 """
@@ -43,6 +44,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                         help="simulation threads in this process (default 1; not used with --scheduler)")
     parser.add_argument("--no-jit", action="store_true",
                         help="do not compile the simulation to C (slower; for machines without a C compiler)")
+    parser.add_argument("--parquet", action="store_true",
+                        help="also write the per-case table as DIR/cases.parquet (needs pyarrow)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar or messages")
     parser.set_defaults(func=main)
     return parser
@@ -55,7 +58,8 @@ def main(args: argparse.Namespace) -> int:
         raise CommandError(f"study file {str(args.study)!r} not found")
     log = None if args.quiet else (lambda message: print(message, file=sys.stderr))
     output = montecarlo(args.study, args.output, scheduler=args.scheduler, threads=args.threads,
-                        jit=False if args.no_jit else None, progress=False if args.quiet else None, log=log)
+                        jit=False if args.no_jit else None, progress=False if args.quiet else None, log=log,
+                        parquet=args.parquet)
     if not args.quiet:
         import resource
 

@@ -55,7 +55,7 @@ def work_folder_of(directory: str | os.PathLike) -> Path:
 
 def montecarlo(study: StudyConfig | str | os.PathLike, output: str | os.PathLike, *, scheduler: str | None = None,
                threads: int = 1, jit: bool | None = None, progress: bool | None = None,
-               log: Callable[[str], None] | None = None) -> MonteCarloOutput:
+               log: Callable[[str], None] | None = None, parquet: bool = False) -> MonteCarloOutput:
     """Run a study and write its output folder.
 
     Parameters
@@ -76,15 +76,19 @@ def montecarlo(study: StudyConfig | str | os.PathLike, output: str | os.PathLike
         Compile simulations to C (None: if a C compiler is available).
     progress : bool or None
         Progress bar on stderr (None: only when stderr is a terminal).
+    parquet : bool
+        Also write the per-case table as ``cases.parquet`` (needs pyarrow; checked before the study runs).
     """
     from experiments.commands.run import write_output
-    from experiments.montecarlo.outputs import PLOTS_FOLDER, build_files
+    from experiments.montecarlo.outputs import PLOTS_FOLDER, build_files, require_pyarrow
     from experiments.montecarlo.runner import WorkFolder, run_chunks
 
     if not isinstance(study, StudyConfig):
         study = load_study(study)
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
         raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
+    if parquet:
+        require_pyarrow()
     output = Path(output)
     if output.exists() and not output.is_dir():
         raise ValueError(f"output {str(output)!r} exists and is not a folder")
@@ -100,7 +104,7 @@ def montecarlo(study: StudyConfig | str | os.PathLike, output: str | os.PathLike
             bar.close()
     wall = time.perf_counter() - start
     timing = {"wall_seconds": wall, "cases": total, "scheduler": scheduler or "serial", "threads": threads}
-    files = build_files(study, rows, timing=timing)
+    files = build_files(study, rows, timing=timing, parquet=parquet)
     write_output(output, files, replace_folders=(PLOTS_FOLDER,))
     shutil.rmtree(work.path, ignore_errors=True)
     return MonteCarloOutput(directory=output, rows=rows, wall_seconds=wall)

@@ -2,7 +2,8 @@
 
 Files (relative path -> bytes, written together by the caller):
 
-* ``cases.csv``: one row per case (scenario columns, controller, metrics).
+* ``cases.csv``: one row per case (scenario columns, controller, metrics);
+  also ``cases.parquet`` with ``parquet=True`` (:func:`parquet_table`, pyarrow).
 * ``summary.csv``: mean, std and quantiles per metric and controller.
 * ``comparisons.csv``: P(controller beats other) per metric with the 95 %
   Wilson interval (:mod:`experiments.montecarlo.analysis`).
@@ -42,6 +43,39 @@ def _csv(rows: list[dict[str, Any]]) -> bytes:
     return buffer.getvalue().encode()
 
 
+#: Text and integer columns of the per-case table (every other column is float64).
+_TEXT_COLUMNS = ("controller", "iso_class")
+_INTEGER_COLUMNS = ("scenario", "road_seed", "noise_seed")
+
+
+def require_pyarrow() -> None:
+    """ValueError (what to install) if pyarrow, needed for the Parquet table, is missing."""
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        raise ValueError("parquet: writing cases.parquet needs pyarrow (pip install 'semiactive[parquet]' or "
+                         "pip install pyarrow); the same table is always written as cases.csv") from None
+
+
+def parquet_table(rows: list[dict[str, Any]]) -> bytes:
+    """The per-case table as Parquet bytes: the columns of ``cases.csv`` in its order, typed (string for
+    ``controller`` / ``iso_class``, int64 for ``scenario`` / ``road_seed`` / ``noise_seed``, float64 else)."""
+    require_pyarrow()
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    fields, columns = [], []
+    for name in rows[0]:
+        values = [row[name] for row in rows]
+        kind = pa.string() if name in _TEXT_COLUMNS else pa.int64() if name in _INTEGER_COLUMNS else pa.float64()
+        fields.append(pa.field(name, kind))
+        columns.append(pa.array(values, type=kind))
+    table = pa.Table.from_arrays(columns, schema=pa.schema(fields))
+    buffer = io.BytesIO()
+    pq.write_table(table, buffer)
+    return buffer.getvalue()
+
+
 def distribution_figure(rows: list[dict[str, Any]], metric: str) -> Figure:
     """Violin (distribution) with a box (quartiles, 1.5 IQR whiskers) per controller for one metric."""
     values = analysis.by_controller(rows, metric)
@@ -67,12 +101,15 @@ def _png(figure: Figure) -> bytes:
     return buffer.getvalue()
 
 
-def build_files(study: StudyConfig, rows: list[dict[str, Any]], *, timing: Mapping[str, Any]) -> dict[str, bytes]:
-    """Every output file of a finished study."""
+def build_files(study: StudyConfig, rows: list[dict[str, Any]], *, timing: Mapping[str, Any],
+                parquet: bool = False) -> dict[str, bytes]:
+    """Every output file of a finished study (``parquet``: ``cases.parquet`` too)."""
     metrics = analysis.metric_names(rows)
     summary = analysis.summary(rows)
     comparisons = analysis.comparisons(rows)
     files: dict[str, bytes] = {"cases.csv": _csv(rows), "summary.csv": _csv(summary)}
+    if parquet:
+        files["cases.parquet"] = parquet_table(rows)
     files["comparisons.csv"] = _csv([{"metric": c.metric, "controller": c.controller, "other": c.other,
                                       "p_beats": c.probability, "ci95_low": c.low, "ci95_high": c.high,
                                       "scenarios": c.scenarios} for c in comparisons])
