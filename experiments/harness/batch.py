@@ -19,11 +19,19 @@ keeping any trajectory:
   plants differ only in parameter values (a sprung-mass or tyre-stiffness
   variant: same sparsity), whose dampers differ only in bandwidth, and whose
   controllers differ only in ``Controller.parameters`` share one function.
-* Batch dimension: a chunk of :data:`PERIODS_PER_CALL` controller periods
-  (an MX function calling the period) is ``map``-ped over a sub-batch of
-  cases, ``"thread"`` with ``threads > 1`` (CasADi's own threads: no GIL),
-  and chained over the run. ``jit`` compiles the chunk to C once per
+* Batch dimension, two backends. ``"lanes"`` (default with a C compiler):
+  the period's instructions written as C over lanes of cases, SIMD across
+  cases, a whole sub-batch over the whole run in one C call per job
+  (:mod:`experiments.harness.lanes`); with ``threads > 1`` sub-batches of
+  every group run as independent jobs on a thread pool (the C call
+  releases the GIL). ``"casadi"``: a chunk of :data:`PERIODS_PER_CALL`
+  controller periods (an MX function calling the period) ``map``-ped over a
+  sub-batch of cases, ``"thread"`` with ``threads > 1`` (CasADi's own
+  threads), chained over the run; ``jit`` compiles the chunk to C once per
   structure and machine (:func:`experiments.harness.casadi_engine.compile_to_c`).
+  Both compute the same instructions in the same order: equal to the bit.
+* Sensor noise (``SimulationCase.sensor_noise``) is data: the period's road
+  input ends with the sample's noise, so noise variants share the function.
 
 The controller a case runs may have been built for a *nominal* plant and
 damper of the same layout (``SimulationCase`` allows it): a robustness study
@@ -445,8 +453,10 @@ def simulate_metrics(cases: SimulationCase | Sequence[SimulationCase], *, thread
     ----------
     cases : SimulationCase or sequence of SimulationCase
     threads : int
-        Threads evaluating a batch (CasADi ``map`` in ``"thread"`` mode), >= 1.
-        Road sampling runs on as many Python threads (NumPy releases the GIL).
+        Threads, >= 1: lane-kernel jobs running side by side (each a C call
+        that releases the GIL, with its own road sampling), or with the
+        ``"casadi"`` backend the threads of CasADi's ``map`` (roads sampled
+        on as many Python threads).
     jit : bool or None
         Compile the batch function to C (None: if a C compiler is found).
     batch_size : int or None
