@@ -40,7 +40,6 @@ keeps the law's nominal constants while the simulated vehicle varies.
 
 from __future__ import annotations
 
-import shutil
 from collections import OrderedDict
 from collections.abc import Callable, Hashable, Sequence
 import threading
@@ -438,9 +437,7 @@ def _case_parameters(case: SimulationCase, loop: LoopModel, group: _Group, windo
 
 def default_jit() -> bool:
     """True when a C compiler is available (the batch path then compiles its function to C)."""
-    import os
-
-    return bool(os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc") or shutil.which("clang"))
+    return lanes.compiler() is not None
 
 
 def simulate_metrics(cases: SimulationCase | Sequence[SimulationCase], *, threads: int = 1,
