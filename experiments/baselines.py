@@ -117,6 +117,7 @@ CLASSICAL_FAMILY: tuple[ControllerEntry, ...] = (
 #: Fair H-infinity weights files (synthesis/designs/<name>.yaml) per vehicle and entry ``design`` key.
 FAIR_DESIGNS: dict[str, dict[str, str]] = {
     "quarter_car": {"as": "quarter_car_as", "vs": "quarter_car_vs"},
+    "six_axle": {"vs": "six_axle_vs"},
 }
 
 

@@ -120,6 +120,7 @@ class ReproduceSettings:
     cache_dir: Path | None = None
     designs: Mapping[str, Path] = field(default_factory=dict)
     tuned_designs: Mapping[str, Path] = field(default_factory=dict)
+    fair_designs: Mapping[str, Path] = field(default_factory=dict)
     inertia_band: bool = True
     baselines: bool = True
     bound: bool = False
@@ -127,20 +128,35 @@ class ReproduceSettings:
     @classmethod
     def create(cls, *, quick: bool = False, designs: Mapping[str, str | os.PathLike] | None = None,
                **fields: Any) -> ReproduceSettings:
-        """Defaults for a full or ``quick`` run; ``designs`` overrides weights files per vehicle."""
+        """Defaults for a full or ``quick`` run.
+
+        ``designs`` overrides weights files by name: a vehicle (``quarter_car``,
+        ``six_axle``: its shipped H-infinity design), a fair design of
+        :data:`experiments.baselines.FAIR_DESIGNS` (``six_axle_vs``, ...) or a
+        tuned design of :data:`TUNED_DESIGNS` (``quarter_car_tuned``, ...).
+        """
         from synthesis.design import shipped_design
 
         resolved = {vehicle: shipped_design(name) for vehicle, name in SHIPPED_DESIGNS.items()}
-        for vehicle, path in dict(designs or {}).items():
-            if vehicle not in resolved:
-                raise ValueError(f"designs: unknown vehicle {vehicle!r}; valid: {', '.join(resolved)}")
+        fair = {name: shipped_design(name) for names in FAIR_DESIGNS.values() for name in names.values()}
+        tuned = dict(fields.pop("tuned_designs", shipped_tuned_designs()))
+        tuned_labels = {name: label for label, (_, name, _) in TUNED_DESIGNS.items()}
+        for name, path in dict(designs or {}).items():
+            if name not in resolved and name not in fair and name not in tuned_labels:
+                raise ValueError(f"designs: unknown design {name!r}; valid: vehicles {', '.join(resolved)}, "
+                                 f"fair designs {', '.join(sorted(fair))}, tuned designs "
+                                 f"{', '.join(sorted(tuned_labels))}")
             if not Path(path).is_file():
-                raise ValueError(f"designs[{vehicle}]: no such weights file {str(path)!r}")
-            resolved[vehicle] = Path(path)
+                raise ValueError(f"designs[{name}]: no such weights file {str(path)!r}")
+            if name in resolved:
+                resolved[name] = Path(path)
+            elif name in fair:
+                fair[name] = Path(path)
+            else:
+                tuned[tuned_labels[name]] = Path(path)
         base = dict(duration=1.0, dt=2.5e-4, iso_length=20.0) if quick else {}
-        if "tuned_designs" not in fields:
-            fields["tuned_designs"] = shipped_tuned_designs()
-        settings = cls(quick=quick, designs=resolved, **{**base, **fields})
+        fields.setdefault("fair_designs", fair)
+        settings = cls(quick=quick, designs=resolved, tuned_designs=tuned, **{**base, **fields})
         settings.validate()
         return settings
 
@@ -158,7 +174,8 @@ class ReproduceSettings:
                 "iso_length": self.iso_length, "engine": self.engine, "use_cache": self.use_cache,
                 "cache_dir": None if self.cache_dir is None else str(self.cache_dir),
                 "designs": {k: str(v) for k, v in self.designs.items()},
-                "tuned_designs": {k: str(v) for k, v in self.tuned_designs.items()}, "inertia_band": self.inertia_band,
+                "tuned_designs": {k: str(v) for k, v in self.tuned_designs.items()},
+                "fair_designs": {k: str(v) for k, v in self.fair_designs.items()}, "inertia_band": self.inertia_band,
                 "baselines": self.baselines, "bound": self.bound}
 
 
@@ -523,7 +540,7 @@ def reproduce(settings: ReproduceSettings | None = None, *, log: Callable[[str],
         gains = load_gains()
         for vehicle in settings.designs:
             for key, name in FAIR_DESIGNS.get(vehicle, {}).items():
-                entry = cache.get(shipped_design(name), log=say)
+                entry = cache.get(settings.fair_designs.get(name) or shipped_design(name), log=say)
                 say(f"H-infinity {vehicle} fair design {name}: {'cache hit' if entry.hit else 'synthesized'} in "
                     f"{entry.seconds:.1f} s, gamma {entry.record.gamma:.4g}, order {entry.record.nstates}")
                 fair.setdefault(vehicle, {})[key] = entry
@@ -566,7 +583,8 @@ def reproduce(settings: ReproduceSettings | None = None, *, log: Callable[[str],
                 classical.append(entry.label)
             described = {"name": entry.name, "params": entry.resolved_params(scenario.design_vehicle, gains)}
             if entry.design is not None:
-                described["weights"] = FAIR_DESIGNS[scenario.design_vehicle][entry.design]
+                name = FAIR_DESIGNS[scenario.design_vehicle][entry.design]
+                described["weights"] = str(settings.fair_designs.get(name, name))
             entries_used.setdefault(entry.label, {})[scenario.design_vehicle] = described
         if scenario.design_vehicle not in infos:
             margin, fastest = _model_loop_poles(built["Hinf"])

@@ -79,7 +79,7 @@ BODY_COORDINATES = ("z", "theta", "phi")
 BODY_RATES = ("v_z", "omega_theta", "omega_phi")
 BODY_ACCELERATIONS = ("a_heave", "a_pitch", "a_roll")
 #: Per-corner outputs of :meth:`MultiAxleVehicle.linear_model`, in output order.
-CORNER_OUTPUTS = ("a_s", "a_u", "x_def", "v_def", "tire_defl", "tire_force")
+CORNER_OUTPUTS = ("a_s", "a_u", "x_def", "v_def", "tire_defl", "tire_force", "v_s")
 #: Every per-corner quantity that :meth:`MultiAxleVehicle.signal` names
 #: (outputs, the inputs ``x_r``/``u`` and the wheel states ``x_u``/``v_u``).
 CORNER_QUANTITIES = CORNER_OUTPUTS + ("x_r", "u", "x_u", "v_u")
@@ -416,8 +416,10 @@ class MultiAxleVehicle:
             ``omega_phi`` [rad/s], ``a_heave`` [m/s^2], ``a_pitch``, ``a_roll``
             [rad/s^2] at the CG, and per corner ``a_s`` (body vertical
             acceleration above the corner), ``a_u`` [m/s^2], ``x_def`` [m],
-            ``v_def`` [m/s], ``tire_defl`` (x_u - x_r) [m] and ``tire_force``
-            (k_t * tire_defl) [N].
+            ``v_def`` [m/s], ``tire_defl`` (x_u - x_r) [m], ``tire_force``
+            (k_t * tire_defl) [N] and ``v_s`` (body vertical velocity above
+            the corner, what skyhook reads and an H-infinity design may
+            measure) [m/s].
         """
         n_q = 3 + self.n_corners
         n_c = self.n_corners
@@ -455,6 +457,7 @@ class MultiAxleVehicle:
             np.hstack([zeros_q, deflection]),                     # v_def
             np.hstack([wheel, zeros_q]),                          # tire_defl
             kt[:, None] * np.hstack([wheel, zeros_q]),            # tire_force
+            np.hstack([zeros_q, geometry, np.zeros((n_c, n_c))]),  # v_s = geometry @ body rates
         ])
         D = np.vstack([
             np.zeros((6, 2 * n_c)),
@@ -465,6 +468,7 @@ class MultiAxleVehicle:
             zeros_in,
             tire_defl_D,
             kt[:, None] * tire_defl_D,
+            zeros_in,
         ])
         return control.ss(A, B, C, D, states=self.state_names, inputs=self.road_inputs + self.force_inputs,
                           outputs=self.output_names, name=self.name)

@@ -229,7 +229,7 @@ def _cases():
         ["sweep", str(_sweep(d, SWEEP.replace("weights: weights.yaml", "weights: nowhere.yaml"))), "-o", str(o)],
         ["weights", "nowhere.yaml"]))
     case("handled", "reproduce-bad-design-option", lambda d, o: (
-        ["reproduce", "--quick", "-o", str(o), "--design", "six_axle"], ["VEHICLE=WEIGHTS.yaml"]))
+        ["reproduce", "--quick", "-o", str(o), "--design", "six_axle"], ["NAME=WEIGHTS.yaml"]))
     case("handled", "reproduce-o-is-a-file", lambda d, o: (
         ["reproduce", "--quick", "-o", str(_file(d / "out.txt"))], ["out.txt", "not a folder"]))
     return c

@@ -175,7 +175,9 @@ def _small_design(folder: Path) -> Path:
 def test_reproduce_quick_killed_at_each_write_step_leaves_one_complete_output(tmp_path, step):
     design = _small_design(tmp_path)
     output = tmp_path / "out"
-    base = ["reproduce", "--quick", "-q", "--design", f"six_axle={design}", "--no-inertia-band", "-o", str(output)]
+    base = ["reproduce", "--quick", "-q", "--design", f"six_axle={design}", "--design", f"six_axle_vs={design}",
+            "--design", f"six_axle_tuned={design}",
+            "--no-inertia-band", "-o", str(output)]
     cache = tmp_path / "cache"
     assert _command(base, cache=cache).returncode == 0
     first = _generation(output)

@@ -361,6 +361,11 @@ def test_outputs_are_consistent_with_the_states():
         np.testing.assert_allclose(D[out[f"v_def_{corner}"]], C[out[f"x_def_{corner}"]] @ B, atol=1e-12)
         np.testing.assert_array_equal(C[out[f"tire_force_{corner}"]],
                                       vehicle.tire_stiffnesses[j] * C[out[f"tire_defl_{corner}"]])
+        # body velocity above the corner = deflection rate + wheel velocity (x_def = x_s - x_u)
+        wheel_velocity = np.eye(model.nstates)[st[f"v_u_{corner}"]]
+        np.testing.assert_allclose(C[out[f"v_s_{corner}"]], C[out[f"v_def_{corner}"]] + wheel_velocity,
+                                   rtol=1e-12, atol=1e-12)
+        np.testing.assert_array_equal(D[out[f"v_s_{corner}"]], 0.0)
 
 
 def test_linear_damper_equals_force_input_fed_back_from_v_def():

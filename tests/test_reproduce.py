@@ -105,7 +105,9 @@ def quick_run(tmp_path_factory):
     design.write_text(SMALL_SIX_AXLE, encoding="utf-8")
     output = root / "out"
     status = main(["reproduce", "-o", str(output), "--quick", "--cache-dir", str(root / "cache"),
-                   "--design", f"six_axle={design}", "--no-inertia-band", "-q"])
+                   "--design", f"six_axle={design}", "--design", f"six_axle_vs={design}",
+                   "--design", f"six_axle_tuned={design}",
+                   "--no-inertia-band", "-q"])
     assert status == 0
     return output, root
 
@@ -120,11 +122,14 @@ def test_quick_run_writes_every_file(quick_run):
             assert f"{vehicle}__{road}__{figure}.png" in figures
     assert not list(output.parent.glob(".out.*"))  # the staging folder was renamed away
     # the controllers were cached by the weights hash: the two designs, the fair designs (issue 14)
-    # and every shipped tuned design (issue 8)
+    # and every shipped tuned design (issue 8); the 6-axle ones are all the small test file here
     from experiments.baselines import FAIR_DESIGNS
+    from synthesis.design import shipped_design
 
-    fair = sum(len(designs) for designs in FAIR_DESIGNS.values())
-    assert len(list((root / "cache").glob("*.certificate.json"))) == 2 + fair + len(shipped_tuned_designs())
+    files = {shipped_design("quarter_car"), root / "six_axle_small.yaml"}
+    files |= {shipped_design(name) for name in FAIR_DESIGNS["quarter_car"].values()}
+    files |= {path for label, path in shipped_tuned_designs().items() if TUNED_DESIGNS[label][0] == "quarter_car"}
+    assert len(list((root / "cache").glob("*.certificate.json"))) == len(files)
 
 
 def test_results_json_has_every_metric_for_every_controller_and_vehicle(quick_run):
@@ -138,7 +143,8 @@ def test_results_json_has_every_metric_for_every_controller_and_vehicle(quick_ru
             labels = {r.controller for r in results.select(vehicle=vehicle, road=road)}
             expected = {"Passive", "ADD", "PDD", "Hinf", "Hinf_direct"}
             expected |= {e.label for e in CLASSICAL_FAMILY if e.runs_on(vehicle)}  # issue 14 baselines
-            expected |= {label for label in shipped_tuned_designs() if TUNED_DESIGNS[label][0] == vehicle}
+            tuned = results.config["settings"]["tuned_designs"]  # the shipped ones and the fixture's --design
+            expected |= {label for label in tuned if TUNED_DESIGNS[label][0] == vehicle}
             assert labels == expected, (vehicle, road)
     for run in results.runs:
         expected = set(METRIC_UNITS)
@@ -207,9 +213,9 @@ def test_corrupt_cache_entry_is_a_miss(tmp_path):
 
 
 @pytest.mark.parametrize("argv,match", [
-    (["--design", "truck=x.yaml"], "unknown vehicle"),
+    (["--design", "truck=x.yaml"], "unknown design 'truck'"),
     (["--design", "six_axle=no/such.yaml"], "no such weights file"),
-    (["--design", "six_axle"], "VEHICLE=WEIGHTS.yaml"),
+    (["--design", "six_axle"], "NAME=WEIGHTS.yaml"),
 ])
 def test_bad_options_exit_2_and_write_nothing(argv, match, tmp_path, capsys):
     output = tmp_path / "out"

@@ -45,8 +45,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("--cache-dir", type=Path, default=None, metavar="DIR",
                         help="controller cache folder (default $SEMIACTIVE_CACHE_DIR/controllers or "
                              "~/.cache/semiactive/controllers)")
-    parser.add_argument("--design", action="append", default=[], metavar="VEHICLE=WEIGHTS.yaml",
-                        help="use another weights file for quarter_car or six_axle (repeatable)")
+    parser.add_argument("--design", action="append", default=[], metavar="NAME=WEIGHTS.yaml",
+                        help="use another weights file for a vehicle's H-infinity design (quarter_car, six_axle), "
+                             "a fair design (e.g. six_axle_vs) or a tuned design (e.g. six_axle_tuned); repeatable")
     parser.add_argument("--engine", choices=("casadi", "numpy"), default="casadi",
                         help="simulation engine (default casadi; numpy is the slow reference)")
     parser.add_argument("--no-inertia-band", action="store_true",
@@ -68,7 +69,8 @@ def _designs(entries: list[str]) -> dict[str, str]:
     for entry in entries:
         vehicle, sep, path = entry.partition("=")
         if not sep or not vehicle or not path:
-            raise CommandError(f"--design {entry!r}: expected VEHICLE=WEIGHTS.yaml (quarter_car or six_axle)")
+            raise CommandError(f"--design {entry!r}: expected NAME=WEIGHTS.yaml (a vehicle such as six_axle, "
+                               f"or a fair or tuned design name)")
         designs[vehicle] = path
     return designs
 
