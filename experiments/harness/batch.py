@@ -35,13 +35,15 @@ from __future__ import annotations
 import shutil
 from collections import OrderedDict
 from collections.abc import Callable, Hashable, Sequence
-from concurrent.futures import ThreadPoolExecutor
+import threading
+from concurrent.futures import Future, ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, replace
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from experiments.harness import lanes
 from experiments.harness.case import SimulationCase
 from experiments.harness.casadi_engine import (PERIODS_PER_CALL, _evaluate, _identity, _build_period,
                                                compile_to_c, initial_state, parameter_vector)
@@ -344,25 +346,27 @@ def _rows(case: SimulationCase, loop: LoopModel) -> dict[str, Any]:
 class _Group:
     """One compiled batch function and what its inputs are made of."""
 
-    chunk: ca.Function
+    chunk: ca.Function | None  # CasADi's chunk of PERIODS_PER_CALL periods (None when a lane kernel runs)
     stream: MetricStream
     patterns: dict[str, _Pattern]
     n_loop: int
+    n_s: int
     has: dict[str, bool]
+    kernel: Any = None  # lanes.LaneKernel when the period is compiled over lanes of cases
 
 
-def _key(case: SimulationCase, loop: LoopModel, jit: bool,
+def _key(case: SimulationCase, loop: LoopModel, mode: Hashable,
          signature: tuple[Hashable, dict[str, _Pattern]] | None = None) -> tuple[Hashable, dict[str, _Pattern]]:
     signature, patterns = _loop_signature(loop) if signature is None else signature
     controller = case.controller
     key = (signature, controller.structure_key(), _identity(controller.plant), _identity(controller.damper),
            _damper_key(case.damper), type(case.plant).__qualname__, tuple(case.plant.corners),
-           case.plant.body_acceleration_output, case.dt, case.steps_per_sample, bool(jit))
+           case.plant.body_acceleration_output, case.dt, case.steps_per_sample, mode)
     return key, patterns
 
 
 def _group(case: SimulationCase, loop: LoopModel, key: Hashable, patterns: dict[str, _Pattern],
-           jit: bool) -> _Group:
+           jit: bool, backend: str) -> _Group:
     entry = _FUNCTIONS.get(key)
     if entry is not None:
         _FUNCTIONS.move_to_end(key)
@@ -381,24 +385,33 @@ def _group(case: SimulationCase, loop: LoopModel, key: Hashable, patterns: dict[
     extra = [*(free for _, free in built.values()), pole, per_case["inverse_load"], per_case["last"],
              per_case["window"]]
     period = _build_period(case, symbolic, ca.SX, damper=damper, extra_params=extra, stream=stream)
-    n_s, n_r = period.size1_in(0), period.size1_in(1)
-    # a chunk of PERIODS_PER_CALL periods, the state handed from one to the next
-    s = ca.MX.sym("s", n_s)
-    R = ca.MX.sym("R", n_r, PERIODS_PER_CALL)
+    n_s = period.size1_in(0)
+    kernel = None
+    if backend == "lanes":
+        try:
+            kernel = lanes.compile_kernel(period, steps_per_sample=case.steps_per_sample, dt=case.dt, n_corners=n_c)
+        except lanes.UnsupportedPeriod:
+            kernel = None  # an operation the lane generator does not write: CasADi's compiled chunk
+    chunk = None if kernel is not None else _chunk(period, jit)
+    entry = _Group(chunk=chunk, stream=stream, patterns=patterns, n_loop=n_s - stream.size, n_s=n_s,
+                   has={"pitch": rows["pitch"] is not None, "roll": rows["roll"] is not None}, kernel=kernel)
+    _FUNCTIONS[key] = entry
+    while len(_FUNCTIONS) > _CACHE_SIZE:
+        _FUNCTIONS.popitem(last=False)
+    return entry
+
+
+def _chunk(period: ca.Function, jit: bool) -> ca.Function:
+    """:data:`PERIODS_PER_CALL` periods in a row (an MX function), the state handed from one to the next."""
+    s = ca.MX.sym("s", period.size1_in(0))
+    R = ca.MX.sym("R", period.size1_in(1), PERIODS_PER_CALL)
     T = ca.MX.sym("T", 1, PERIODS_PER_CALL)
     p = ca.MX.sym("p", period.size1_in(3))
     state = s
     for j in range(PERIODS_PER_CALL):
         state = period(state, R[:, j], T[0, j], p)
     chunk = ca.Function("chunk", [s, R, T, p], [state], ["s", "R", "T", "p"], ["s_end"])
-    if jit:
-        chunk = compile_to_c(chunk)
-    entry = _Group(chunk=chunk, stream=stream, patterns=patterns, n_loop=n_s - stream.size,
-                   has={"pitch": rows["pitch"] is not None, "roll": rows["roll"] is not None})
-    _FUNCTIONS[key] = entry
-    while len(_FUNCTIONS) > _CACHE_SIZE:
-        _FUNCTIONS.popitem(last=False)
-    return entry
+    return compile_to_c(chunk) if jit else chunk
 
 
 def _window_start(case: SimulationCase) -> int:
@@ -423,7 +436,8 @@ def default_jit() -> bool:
 
 def simulate_metrics(cases: SimulationCase | Sequence[SimulationCase], *, threads: int = 1,
                      jit: bool | None = None, batch_size: int | None = None,
-                     progress: Callable[[int], None] | None = None) -> list[dict[str, float]]:
+                     progress: Callable[[int], None] | None = None,
+                     backend: str | None = None) -> list[dict[str, float]]:
     """Ride metrics of many cases, simulated as batches of one compiled function; no trajectory kept.
 
     Parameters
@@ -439,6 +453,14 @@ def simulate_metrics(cases: SimulationCase | Sequence[SimulationCase], *, thread
         batch under ~64 MB, at least ``4 * threads``).
     progress : callable or None
         Called with the number of cases finished after every batch.
+    backend : {"lanes", "casadi"} or None
+        ``"lanes"``: the period compiled over lanes of cases
+        (:mod:`experiments.harness.lanes`, SIMD across cases, one C call per
+        thread for the whole run; needs a C compiler, ``jit`` is then
+        implied); a period with an operation it does not write falls back
+        to ``"casadi"``: CasADi's chunk function ``map``-ped over the cases
+        (compiled to C with ``jit``). None: ``"lanes"`` if ``jit`` (or, with
+        ``jit`` None, a C compiler is found), else ``"casadi"``.
 
     Returns
     -------
@@ -469,7 +491,13 @@ def simulate_metrics(cases: SimulationCase | Sequence[SimulationCase], *, thread
     if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int)
                                    or batch_size < 1):
         raise ValueError(f"batch_size must be an integer >= 1 or None, got {batch_size!r}")
+    if backend not in (None, "lanes", "casadi"):
+        raise ValueError(f"backend must be 'lanes', 'casadi' or None, got {backend!r}")
     jit = default_jit() if jit is None else bool(jit)
+    if backend is None:
+        backend = "lanes" if jit else "casadi"
+    if backend == "lanes" and lanes.compiler() is None:
+        raise ValueError("backend='lanes' needs a C compiler (gcc, cc or clang on PATH, or $CC); none found")
 
     with _blas_controller().limit(limits=1, user_api="blas"):
         loops: dict[Hashable, LoopModel] = {}
@@ -490,30 +518,51 @@ def simulate_metrics(cases: SimulationCase | Sequence[SimulationCase], *, thread
                 checked.add(step_key)
             if id(loop) not in signatures:
                 signatures[id(loop)] = _loop_signature(loop)
-            key, patterns = _key(case, loop, jit, signatures[id(loop)])
+            key, patterns = _key(case, loop, (jit, backend), signatures[id(loop)])
             groups.setdefault(key, []).append(index)
             patterns_of[key] = patterns
             case_loops.append(loop)
         results: list[dict[str, float] | None] = [None] * len(cases)
-        done = 0
-        pool = ThreadPoolExecutor(threads) if threads > 1 else None
-        road_cache = _RoadCache()
+        compiled = {}
+        for key, members in groups.items():
+            first = members[0]
+            compiled[key] = _group(cases[first], case_loops[first], key, patterns_of[key], jit, backend)
+        # Lane kernels run whole sub-batches as independent jobs on the threads (one C call each, GIL
+        # released); CasADi's map runs one sub-batch at a time, threaded inside the map.
+        concurrent = threads > 1 and all(group.kernel is not None for group in compiled.values())
         plan = []  # (group key, sub-batch), the groups' j-th sub-batches side by side
-        per_group = {key: _batches(cases, members, batch_size, threads) for key, members in groups.items()}
+        per_group = {key: _batches(cases, members, batch_size, threads,
+                                   compiled[key].kernel.lanes if concurrent else None)
+                     for key, members in groups.items()}
         for j in range(max(len(parts) for parts in per_group.values())):
             plan += [(key, parts[j]) for key, parts in per_group.items() if j < len(parts)]
+        # The j-th sub-batches of every group usually cover the same scenarios (a study builds its
+        # cases scenario by scenario), so running them close together lets them share the sampled
+        # roads (common random numbers) while the cache stays small.
+        road_cache = _RoadCache()
+        pool = ThreadPoolExecutor(threads) if threads > 1 else None
+        run = lambda key, part, inner: _run_batch(  # noqa: E731
+            compiled[key], [cases[i] for i in part], [case_loops[i] for i in part], inner, pool if inner > 1 else None,
+            road_samples, part, results, road_cache)
+        done = 0
         try:
-            # The j-th sub-batches of every group usually cover the same scenarios (a study builds its
-            # cases scenario by scenario), so running them one after the other lets them share the
-            # sampled roads (common random numbers) while the cache stays small.
-            for key, part in plan:
-                first = groups[key][0]
-                group = _group(cases[first], case_loops[first], key, patterns_of[key], jit)
-                _run_batch(group, [cases[i] for i in part], [case_loops[i] for i in part], threads, pool,
-                           road_samples, part, results, road_cache)
-                done += len(part)
-                if progress is not None:
-                    progress(done)
+            if concurrent:
+                futures = {pool.submit(run, key, part, 1): len(part) for key, part in plan}
+                try:
+                    for future in as_completed(futures):
+                        future.result()
+                        done += futures[future]
+                        if progress is not None:
+                            progress(done)
+                finally:
+                    for future in futures:
+                        future.cancel()
+            else:
+                for key, part in plan:
+                    run(key, part, threads)
+                    done += len(part)
+                    if progress is not None:
+                        progress(done)
         finally:
             if pool is not None:
                 pool.shutdown()
@@ -521,33 +570,66 @@ def simulate_metrics(cases: SimulationCase | Sequence[SimulationCase], *, thread
 
 
 def _batches(cases: Sequence[SimulationCase], members: list[int], batch_size: int | None,
-             threads: int) -> list[list[int]]:
+             threads: int, lanes: int | None = None) -> list[list[int]]:
+    """Sub-batches of a group: ``batch_size`` cases, or as many as keep their roads under the memory
+    bound; with ``lanes`` (concurrent lane-kernel jobs) also at most an equal share per thread, in
+    whole lane groups, so that the threads have work of similar size."""
     if batch_size is None:
         case = cases[members[0]]
         per_case = (case.n_steps + 1) * case.plant.n_corners * 2
-        batch_size = max(4 * threads, _MAX_ROAD_ENTRIES // per_case)
+        if lanes is None:
+            batch_size = max(4 * threads, _MAX_ROAD_ENTRIES // per_case)
+        else:
+            share = lanes * -(-len(members) // (threads * lanes))
+            batch_size = max(lanes, min(share, _MAX_ROAD_ENTRIES // per_case // threads // lanes * lanes))
     return [members[i:i + batch_size] for i in range(0, len(members), batch_size)]
 
 
 class _RoadCache:
-    """Sampled roads by :func:`_road_key`, the most recent kept up to :data:`_MAX_ROAD_ENTRIES` entries."""
+    """Sampled roads by :func:`_road_key`, the most recent kept up to :data:`_MAX_ROAD_ENTRIES` entries.
+
+    Thread-safe: a road requested by several jobs at once is sampled by the first, the others wait
+    for it (a placeholder ``Future`` per road being sampled).
+    """
 
     def __init__(self) -> None:
         self._roads: OrderedDict[Hashable, np.ndarray] = OrderedDict()
+        self._pending: dict[Hashable, Future] = {}
+        self._lock = threading.Lock()
 
-    def __contains__(self, key: Hashable) -> bool:
-        return key in self._roads
-
-    def get(self, key: Hashable) -> np.ndarray:
-        self._roads.move_to_end(key)
-        return self._roads[key]
-
-    def add(self, roads: dict[Hashable, np.ndarray]) -> None:
-        for key, road in roads.items():
-            self._roads[key] = road
-            self._roads.move_to_end(key)
-        while len(self._roads) > len(roads) and sum(r.size for r in self._roads.values()) > _MAX_ROAD_ENTRIES:
-            self._roads.popitem(last=False)
+    def roads(self, wanted: dict[Hashable, int], sample: Callable[[int], np.ndarray],
+              pool: ThreadPoolExecutor | None) -> dict[Hashable, np.ndarray]:
+        """The road of every key of ``wanted`` (key -> index of a case that sees it, for ``sample``)."""
+        found: dict[Hashable, np.ndarray] = {}
+        waiting: dict[Hashable, Future] = {}
+        mine: dict[Hashable, Future] = {}
+        with self._lock:
+            for key in wanted:
+                if key in self._roads:
+                    self._roads.move_to_end(key)
+                    found[key] = self._roads[key]
+                elif key in self._pending:
+                    waiting[key] = self._pending[key]
+                else:
+                    mine[key] = self._pending[key] = Future()
+        try:
+            firsts = [wanted[key] for key in mine]
+            sampled = list(pool.map(sample, firsts)) if pool is not None else [sample(i) for i in firsts]
+        except BaseException as error:
+            with self._lock:
+                for key, future in mine.items():
+                    del self._pending[key]
+                    future.set_exception(error)
+            raise
+        with self._lock:
+            for (key, future), road in zip(mine.items(), sampled):
+                del self._pending[key]
+                future.set_result(road)
+                self._roads[key] = found[key] = road
+            while len(self._roads) > len(mine) and sum(r.size for r in self._roads.values()) > _MAX_ROAD_ENTRIES:
+                self._roads.popitem(last=False)
+        found.update({key: future.result() for key, future in waiting.items()})
+        return found
 
 
 def _road_key(case: SimulationCase) -> Hashable:
@@ -561,28 +643,14 @@ def _road_key(case: SimulationCase) -> Hashable:
 def _run_batch(group: _Group, cases: list[SimulationCase], loops: list[LoopModel], threads: int,
                pool: ThreadPoolExecutor | None, road_samples: Callable, indices: list[int],
                results: list, road_cache: _RoadCache) -> None:
-    n_cases = len(cases)
-    m = cases[0].steps_per_sample
-    n_calls = max(-(-(-(-(case.n_steps + 1) // m)) // PERIODS_PER_CALL) for case in cases)
-    n_needed = n_calls * PERIODS_PER_CALL * m + 1
     # roads: one per distinct (road, wheel layout), sampled on threads, shared through the cache
     keys = [_road_key(case) for case in cases]
-    missing: dict[Hashable, int] = {}
+    wanted: dict[Hashable, int] = {}
     for i, key in enumerate(keys):
-        if key not in road_cache and key not in missing:
-            missing[key] = i
-    sample = lambda i: road_samples(cases[i])  # noqa: E731
-    firsts = list(missing.values())
-    sampled = list(pool.map(sample, firsts)) if pool is not None else [sample(i) for i in firsts]
-    found = {key: road_cache.get(key) for key in set(keys) - set(missing)}
-    found.update(zip(missing, sampled))
-    road_cache.add(found)
-    roads = []
-    for key in keys:
-        road = found[key]
-        roads.append(np.vstack([road, np.repeat(road[-1:], n_needed - road.shape[0], axis=0)]))
+        wanted.setdefault(key, i)
+    found = road_cache.roads(wanted, lambda i: road_samples(cases[i]), pool)
     windows = [_window_start(case) for case in cases]
-    n_s = group.chunk.size1_in(0)
+    n_s = group.n_s
     state = np.asfortranarray(np.hstack([initial_state(case, loop, group.stream.size)
                                          for case, loop in zip(cases, loops)]))
     state[group.n_loop:, :] = group.stream.initial()[:, None]
@@ -590,6 +658,52 @@ def _run_batch(group: _Group, cases: list[SimulationCase], loops: list[LoopModel
         raise RuntimeError(f"batch state has {state.shape[0]} rows, the compiled function {n_s}")
     params = np.asfortranarray(np.column_stack([_case_parameters(case, loop, group, window)
                                                 for case, loop, window in zip(cases, loops, windows)]))
+    if group.kernel is not None:
+        final = _run_lanes(group.kernel, cases, [found[key] for key in keys], state, params, threads, pool)
+    else:
+        final = _run_chunks(group, cases, [found[key] for key in keys], state, params, threads)
+    stream = group.stream
+    for b, (case, window) in enumerate(zip(cases, windows)):
+        acc = final[group.n_loop:, b]
+        if not np.all(np.isfinite(acc)):
+            raise SimulationDiverged(f"case {case.name!r}: the states or the controller command became non-finite "
+                                     f"(an unstable or ill-conditioned controller?)")
+        results[indices[b]] = stream.metrics(acc, case, window, group.has)
+
+
+def _run_lanes(kernel: lanes.LaneKernel, cases: list[SimulationCase], roads: list[np.ndarray], state: np.ndarray,
+               params: np.ndarray, threads: int, pool: ThreadPoolExecutor | None) -> np.ndarray:
+    """Final states (n_s, n_cases) by the lane kernel: the cases in groups of ``kernel.lanes`` (the last
+    group padded with copies of the last case), the groups shared among ``threads`` C calls."""
+    n_cases, width = len(cases), kernel.lanes
+    n_groups = -(-n_cases // width)
+    pad = n_groups * width - n_cases
+    order = list(range(n_cases)) + [n_cases - 1] * pad
+    roads = [np.ascontiguousarray(roads[i], dtype=float) for i in order]
+    last = np.array([roads[i].shape[0] - 1 for i in range(len(order))], dtype=np.int64)
+    # (n, n_cases) -> (n_groups, n, lanes)
+    grouped = lambda a: np.ascontiguousarray(a[:, order].reshape(a.shape[0], n_groups, width).transpose(1, 0, 2))  # noqa: E731
+    s0, p = grouped(state), grouped(params)
+    m = cases[0].steps_per_sample
+    n_periods = max(-(-(case.n_steps + 1) // m) for case in cases)
+    shares = np.array_split(np.arange(n_groups), min(threads, n_groups))
+    run = lambda g: kernel.run(s0[g[0]:g[-1] + 1], p[g[0]:g[-1] + 1],  # noqa: E731
+                               roads[g[0] * width:(g[-1] + 1) * width], last[g[0] * width:(g[-1] + 1) * width],
+                               n_periods)
+    parts = list(pool.map(run, shares)) if pool is not None and len(shares) > 1 else [run(g) for g in shares]
+    final = np.concatenate(parts, axis=0)  # (n_groups, n_s, lanes)
+    return final.transpose(1, 0, 2).reshape(final.shape[1], n_groups * width)[:, :n_cases]
+
+
+def _run_chunks(group: _Group, cases: list[SimulationCase], sampled: list[np.ndarray], state: np.ndarray,
+                params: np.ndarray, threads: int) -> np.ndarray:
+    """Final states (n_s, n_cases) by CasADi's chunk function mapped over the cases."""
+    n_cases = len(cases)
+    m = cases[0].steps_per_sample
+    n_calls = max(-(-(-(-(case.n_steps + 1) // m)) // PERIODS_PER_CALL) for case in cases)
+    n_needed = n_calls * PERIODS_PER_CALL * m + 1
+    roads = [np.vstack([road, np.repeat(road[-1:], n_needed - road.shape[0], axis=0)]) for road in sampled]
+    n_s = state.shape[0]
     mapped = _mapped(group.chunk, n_cases, threads)
     W = PERIODS_PER_CALL
     index = np.arange(W)[:, None] * m + np.arange(m + 1)[None, :]  # step indices of a chunk's road blocks
@@ -604,13 +718,7 @@ def _run_batch(group: _Group, cases: list[SimulationCase], loops: list[LoopModel
         times[:] = times_all[j * W:(j + 1) * W]
         _evaluate(mapped, (state, _as_fortran(blocks, n_r, n_cases * W), times.reshape(1, -1), params), (out,))
         state, out = out, state
-    stream = group.stream
-    for b, (case, window) in enumerate(zip(cases, windows)):
-        acc = state[group.n_loop:, b]
-        if not np.all(np.isfinite(acc)):
-            raise SimulationDiverged(f"case {case.name!r}: the states or the controller command became non-finite "
-                                     f"(an unstable or ill-conditioned controller?)")
-        results[indices[b]] = stream.metrics(acc, case, window, group.has)
+    return state
 
 
 def _as_fortran(blocks: np.ndarray, rows: int, columns: int) -> np.ndarray:
