@@ -29,6 +29,7 @@ on.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -135,6 +136,32 @@ class CachedController:
     problems: tuple[str, ...] = field(default=())
 
 
+@functools.lru_cache(maxsize=1)
+def synthesis_fingerprint() -> str:
+    """SHA-256 of what decides a synthesized controller besides the weights file.
+
+    The source of the ``synthesis`` package and of ``controllers/hinf.py``
+    (``record_from_design``), and the versions of the numerical libraries the
+    LMI solve goes through. Part of every cache entry's name.
+    """
+    import importlib.metadata
+
+    import synthesis
+
+    digest = hashlib.sha256()
+    package = Path(synthesis.__file__).parent
+    sources = sorted(package.glob("*.py")) + [package.parent / "controllers" / "hinf.py"]
+    for source in sources:
+        digest.update(source.name.encode() + b"\0" + source.read_bytes() + b"\0")
+    for library in ("cvxpy", "clarabel", "numpy", "scipy", "control", "slycot"):
+        try:
+            version = importlib.metadata.version(library)
+        except importlib.metadata.PackageNotFoundError:
+            version = "absent"
+        digest.update(f"{library}={version}\0".encode())
+    return digest.hexdigest()
+
+
 class ControllerCache:
     """Synthesize a weights file once, then read the controller back by the file's hash.
 
@@ -153,8 +180,14 @@ class ControllerCache:
         self.enabled = enabled
 
     def paths(self, digest: str) -> tuple[Path, Path]:
-        """The controller file and certificate side file of a weights hash."""
-        return self.directory / f"{digest}.json", self.directory / f"{digest}.certificate.json"
+        """The controller file and certificate side file of a weights hash.
+
+        The names also carry :func:`synthesis_fingerprint`, so a controller
+        synthesized by another version of the synthesis code (or of cvxpy,
+        Clarabel, NumPy, SciPy) is never taken for this version's.
+        """
+        stem = f"{digest}.{synthesis_fingerprint()[:16]}"
+        return self.directory / f"{stem}.json", self.directory / f"{stem}.certificate.json"
 
     def get(self, weights_path: str | os.PathLike, *, log: Callable[[str], None] | None = None) -> CachedController:
         """The controller of ``weights_path``: cached if present and consistent, else synthesized (and stored).

@@ -602,8 +602,13 @@ def region_constraints(d: PlantPartition, v, region: PoleRegion) -> list:
     return cons
 
 
-#: Fix ``Dhat = Dk = 0`` when ``D11 = 0`` (see `_dhat_zero`); a switch for measurements.
-DHAT_ZERO_WHEN_D11_ZERO = True
+#: Fix ``Dhat = Dk = 0`` when ``D11 = 0`` (see `_dhat_zero`). Off: the strictly proper
+#: controller reaches the same gamma but not the same semi-active loop. In the direct scheme
+#: a design that measures v_s wants a feedthrough (skyhook *is* a static v_s -> force gain):
+#: the Pareto designs of experiments/configs/tune/quarter_car_direct.yaml, re-evaluated with
+#: Dk = 0, lost up to 10 % absorbed power and 3 % RMS acceleration on held-out roads, and every
+#: shipped design's record was measured with Dk free. Kept as a switch for speed measurements.
+DHAT_ZERO_WHEN_D11_ZERO = False
 
 
 def _dhat_zero(d: PlantPartition) -> bool:

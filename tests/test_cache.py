@@ -76,6 +76,40 @@ def test_tampered_certificate_side_file_is_detected(filled, tmp_path):
     assert not again.hit and any("side file" in problem for problem in again.problems)
 
 
+def test_entry_of_another_synthesis_version_is_not_reused(filled, tmp_path, monkeypatch):
+    """A cached controller is only valid for the synthesis code that made it (the weights alone are not the key)."""
+    import experiments.cache as cache_module
+
+    folder, first = filled
+    for item in folder.iterdir():
+        (tmp_path / item.name).write_bytes(item.read_bytes())
+    assert ControllerCache(tmp_path).get(shipped_design("quarter_car")).hit
+    monkeypatch.setattr(cache_module, "synthesis_fingerprint", lambda: "0" * 64)  # a changed synthesis
+    after_upgrade = ControllerCache(tmp_path).get(shipped_design("quarter_car"))
+    assert not after_upgrade.hit
+    assert after_upgrade.entry.name.startswith(f"{first.weights_sha256}.{'0' * 16}")
+
+
+def test_fingerprint_changes_with_the_synthesis_source(tmp_path, monkeypatch):
+    import synthesis
+    from experiments.cache import synthesis_fingerprint
+
+    fake = tmp_path / "synthesis"
+    fake.mkdir()
+    (fake.parent / "controllers").mkdir()
+    (fake.parent / "controllers" / "hinf.py").write_text("# hinf\n")
+    (fake / "__init__.py").write_text("# one version\n")
+    monkeypatch.setattr(synthesis, "__file__", str(fake / "__init__.py"))
+    synthesis_fingerprint.cache_clear()
+    try:
+        before = synthesis_fingerprint()
+        (fake / "lmi.py").write_text("DHAT_ZERO_WHEN_D11_ZERO = True\n")
+        synthesis_fingerprint.cache_clear()
+        assert synthesis_fingerprint() != before
+    finally:
+        synthesis_fingerprint.cache_clear()
+
+
 @pytest.mark.parametrize("where", ["regular_file", pytest.param("below_a_file", marks=pytest.mark.slow)])
 def test_unusable_cache_location_is_skipped_with_a_warning(tmp_path, where):
     (tmp_path / "file").write_text("not a folder")
