@@ -1,100 +1,106 @@
 # Tuned H-infinity weights for the paper's quarter car in the DIRECT scheme (K fed by the car's own
 # sensors, its force command clipped by the semi-active damper), found by
-#   semiactive tune experiments/configs/tune/quarter_car_schemes.yaml -o out/tune_quarter_car_schemes
-# (132 finished trials of a 160 budget, stopped for time and resumed with --trials 132; TPE, seed 0;
-# the scheme was a search parameter and every design on the Pareto front chose `direct`). Use it as
+#   semiactive tune experiments/configs/tune/quarter_car_direct.yaml -o out/tune_quarter_car_direct
+# (160 trials, TPE, seed 0, 39 min on 2 cores at load 6-12). The objectives are the WORST ratio over
+# five tuning roads to the best reference law on each road (continuous skyhook at c_max on RMS, PDD
+# on absorbed power). Use it as
 #   controllers: [{name: hinf, params: {design: quarter_car_tuned_direct, scheme: direct}}]
+# It replaces the earlier direct design (trial 56 of quarter_car_schemes.yaml: three roads, mean
+# objective), which lost RMS to skyhook by 3-4 % on reproduce's roads.
 #
-# Information: K measures deflection, its rate and the absolute body velocity v_s -- what ideal
-# skyhook measures (perfect v_s in simulation); a production car estimates v_s from an accelerometer.
+# Information: K measures deflection, its rate and the absolute body velocity v_s (noise level
+# 3e-3 m/s in the design) -- what ideal skyhook measures (perfect v_s in simulation).
 #
-# Why trial 56: of the validated Pareto designs it beats the best causal law (skyhook on RMS, PDD on
-# absorbed power) on RMS on 4 of the 6 held-out roads and on absorbed power on all 6, with travel and
-# tyre force below PDD's. Ratios (same study output, results.json; < 1 is better):
-#   road (set)            vs PDD: RMS / AP       vs best causal law: RMS / AP     travel, tyre vs PDD
-#   paper_figure5 (tune)   -12.6 % / -2.7 %          0.952 / 0.973                 0.93x, 0.89x
-#   val_iso_B_10           -21.4 % / -17.6 %         0.972 / 0.824                 0.79x, 0.89x
-#   val_iso_B_25           -11.8 % / -5.7 %          0.991 / 0.943                 0.98x, 0.98x
-#   val_iso_C_10           -18.2 % / -10.2 %         0.956 / 0.898                 0.81x, 0.96x
-#   val_iso_C_25           -13.7 % / -9.4 %          1.013 / 0.906                 0.72x, 0.93x
-#   val_iso_D_10           -11.6 % / -3.8 %          0.979 / 0.962                 0.85x, 0.93x
-#   val_iso_D_25           -29.2 % / -21.2 %         1.002 / 0.881                 0.71x, 0.85x
-# It reaches the paper's -10 % RMS against PDD on the Figure 5 stand-in, not its -23 % absorbed power.
-# Caveat: on reproduce's own held-out roads the same best causal law (continuous skyhook, c_sky =
-# c_max, ideal v_s) wins RMS: this design is 1.039x on ISO C 20 m/s and 1.035x on ISO B 12 m/s, and
-# better on absorbed power (0.945x / 0.903x): semiactive reproduce -o out, results.json.
+# Why trial 97: of the 19 Pareto designs, re-evaluated on the six held-out validation roads, it is
+# the only one that beats the best causal law on RMS acceleration on all six AND on absorbed power on
+# all six (worst ratios 0.998 and 0.989, record below). On the tuning roads it beats skyhook on RMS
+# on all five (worst 0.973) and PDD on absorbed power on four (tune_iso_B_20: 1.14x PDD).
+# On the roads of `semiactive reproduce` (not tuning roads, except the Figure 5 stand-in), against
+# the same laws (semiactive run, 5 s, dt 1e-4 s, controller 1 kHz):
+#   road                          RMS accel vs skyhook   absorbed power vs PDD   vs PDD: RMS / AP
+#   paper_figure5 (tuning road)   0.946                  0.972                   -13.2 % / -2.8 %
+#   ISO 8608 C 20 m/s seed 1      1.015                  0.965                   -24.6 % / -3.5 %
+#   ISO 8608 B 12 m/s seed 3      1.001                  0.888                   -25.7 % / -11.2 %
+# So it ties skyhook on RMS there (within 1.5 %) while beating PDD on absorbed power -- one design
+# that is at or near the best of both classical laws. It does not reach the paper's -23 % absorbed
+# power against PDD on the Figure 5 stand-in (-2.8 %).
+# Measured with Dk free (synthesis.lmi.DHAT_ZERO_WHEN_D11_ZERO = False): this design's feedthrough
+# from v_s matters (strictly proper, it loses 3 % RMS on the Figure 5 stand-in).
 #
 # The study's record (written by semiactive tune):
-# Tuned by `semiactive tune experiments/configs/tune/quarter_car_schemes.yaml` (Optuna study
-#     'quarter_car_tuned_schemes', sampler tpe, seed 0): trial 56 of 132 finished (6 failed), on
-#     the feasible Pareto front.
-# Vehicle paper_quarter_car; tuning roads: paper_figure5, tune_iso_C_15, tune_iso_B_20; held-out
-#     validation roads: val_iso_B_10, val_iso_B_25, val_iso_C_10, val_iso_C_25, val_iso_D_10,
-#     val_iso_D_25.
-# Parameters: nominal_damping = 9968, performance[u].weight.makeweight.dcgain = 3.798e-06,
-#     performance[u].weight.makeweight.hfgain = 0.001422,
-#     performance[a_s].weight.absorbed_power.gain = 0.359, performance[x_def].weight.constant =
-#     0.5698, performance[tire_force].weight.constant = 3.77e-06,
-#     disturbances[x_r].weight.integrator.corner = 1.588, measurements = plus_body_velocity,
-#     controller.scheme = direct, solver.backoff = 0.1552
-# Objectives (tuning roads): rms_accel/best_causal (mean) = 0.9475,
-#     absorbed_power_paper/best_causal (mean) = 1.0044
-# Constraints: max_travel/PDD (max) <= 1.05 (margin 0.121), rms_tire_force_ratio/PDD (max) <= 1.05
-#     (margin 0.0423), controller_fastest_pole <= 2000 (margin 1.85e+03)
+# Tuned by `semiactive tune experiments/configs/tune/quarter_car_direct.yaml` (Optuna
+#     study 'quarter_car_tuned_direct', sampler tpe, seed 0): trial 97 of 160 finished (2 failed),
+#     on the feasible Pareto front.
+# Vehicle paper_quarter_car; tuning roads: paper_figure5, tune_iso_B_12, tune_iso_B_20,
+#     tune_iso_C_15, tune_iso_C_22; held-out validation roads: val_iso_B_10, val_iso_B_25,
+#     val_iso_C_10, val_iso_C_25, val_iso_D_10, val_iso_D_25.
+# Parameters: nominal_damping = 5176, performance[u].weight.makeweight.dcgain = 1.799e-05,
+#     performance[u].weight.makeweight.hfgain = 0.001007,
+#     performance[a_s].weight.absorbed_power.gain = 2.478, performance[x_def].weight.constant =
+#     19.49, performance[tire_force].weight.constant = 1.374e-06,
+#     disturbances[x_r].weight.integrator.corner = 0.2543, measurements = body_velocity_quiet,
+#     solver.backoff = 0.05729
+# Objectives (tuning roads): rms_accel/best_causal (max) = 0.9735, absorbed_power_paper/best_causal
+#     (max) = 1.1404
+# Constraints: max_travel/PDD (max) <= 1.05 (margin 0.127), rms_tire_force_ratio/PDD (max) <= 1.05
+#     (margin 0.00405), controller_fastest_pole <= 2000 (margin 1.79e+03)
 # Re-evaluated (ratio to the best reference law on each road and metric; < 1 is better):
-#   paper_figure5 [tuning]: rms_accel 0.952 (Skyhook), absorbed_power_paper 0.973 (PDD), max_travel
-#     1.050 (Skyhook), rms_tire_force_ratio 1.069 (ADD)
-#   tune_iso_C_15 [tuning]: rms_accel 0.953 (Skyhook), absorbed_power_paper 0.922 (PDD), max_travel
-#     1.114 (Skyhook), rms_tire_force_ratio 1.055 (ADD)
-#   tune_iso_B_20 [tuning]: rms_accel 0.938 (Skyhook), absorbed_power_paper 1.118 (PDD), max_travel
-#     1.051 (Skyhook), rms_tire_force_ratio 1.110 (ADD)
-#   val_iso_B_10 [validation]: rms_accel 0.972 (Skyhook), absorbed_power_paper 0.824 (PDD),
-#     max_travel 1.247 (Skyhook), rms_tire_force_ratio 1.013 (ADD)
-#   val_iso_B_25 [validation]: rms_accel 0.991 (Skyhook), absorbed_power_paper 0.943 (PDD),
-#     max_travel 1.273 (SH-ADD), rms_tire_force_ratio 1.049 (SH-ADD)
-#   val_iso_C_10 [validation]: rms_accel 0.956 (Skyhook), absorbed_power_paper 0.898 (PDD),
-#     max_travel 0.988 (Skyhook), rms_tire_force_ratio 1.073 (ADD)
-#   val_iso_C_25 [validation]: rms_accel 1.013 (Skyhook), absorbed_power_paper 0.906 (PDD),
-#     max_travel 1.205 (SH-ADD), rms_tire_force_ratio 1.101 (ADD)
-#   val_iso_D_10 [validation]: rms_accel 0.979 (Skyhook), absorbed_power_paper 0.962 (PDD),
-#     max_travel 1.311 (SH-ADD), rms_tire_force_ratio 1.083 (ADD)
-#   val_iso_D_25 [validation]: rms_accel 1.002 (Skyhook), absorbed_power_paper 0.881 (Skyhook),
-#     max_travel 1.266 (SH-ADD), rms_tire_force_ratio 1.043 (SH-ADD)
+#   paper_figure5 [tuning]: rms_accel 0.946 (Skyhook), absorbed_power_paper 0.972 (PDD), max_travel
+#     1.044 (Skyhook), rms_tire_force_ratio 1.095 (ADD)
+#   tune_iso_B_12 [tuning]: rms_accel 0.973 (Skyhook), absorbed_power_paper 0.894 (PDD), max_travel
+#     1.006 (Passive), rms_tire_force_ratio 1.140 (SH-ADD)
+#   tune_iso_B_20 [tuning]: rms_accel 0.954 (Skyhook), absorbed_power_paper 1.140 (PDD), max_travel
+#     1.049 (Skyhook), rms_tire_force_ratio 1.152 (ADD)
+#   tune_iso_C_15 [tuning]: rms_accel 0.948 (Skyhook), absorbed_power_paper 0.940 (PDD), max_travel
+#     1.083 (Skyhook), rms_tire_force_ratio 1.045 (ADD)
+#   tune_iso_C_22 [tuning]: rms_accel 0.961 (Skyhook), absorbed_power_paper 0.789 (PDD), max_travel
+#     1.098 (SH-ADD), rms_tire_force_ratio 1.051 (Skyhook)
+#   val_iso_B_10 [validation]: rms_accel 0.966 (Skyhook), absorbed_power_paper 0.866 (PDD),
+#     max_travel 1.150 (Skyhook), rms_tire_force_ratio 1.017 (ADD)
+#   val_iso_B_25 [validation]: rms_accel 0.967 (Skyhook), absorbed_power_paper 0.940 (PDD),
+#     max_travel 1.243 (SH-ADD), rms_tire_force_ratio 1.056 (SH-ADD)
+#   val_iso_C_10 [validation]: rms_accel 0.952 (Skyhook), absorbed_power_paper 0.972 (PDD),
+#     max_travel 0.994 (Skyhook), rms_tire_force_ratio 1.089 (ADD)
+#   val_iso_C_25 [validation]: rms_accel 0.998 (Skyhook), absorbed_power_paper 0.924 (PDD),
+#     max_travel 1.139 (SH-ADD), rms_tire_force_ratio 1.097 (ADD)
+#   val_iso_D_10 [validation]: rms_accel 0.978 (Skyhook), absorbed_power_paper 0.989 (PDD),
+#     max_travel 1.244 (SH-ADD), rms_tire_force_ratio 1.080 (ADD)
+#   val_iso_D_25 [validation]: rms_accel 0.983 (Skyhook), absorbed_power_paper 0.849 (Skyhook),
+#     max_travel 1.213 (SH-ADD), rms_tire_force_ratio 1.042 (SH-ADD)
 #
-name: quarter_car_tuned_direct
-description: 'Paper quarter car, H-infinity for the DIRECT (clipped-optimal) scheme: K reads the real
-  car''s deflection, its rate and body velocity, its command is clipped to what the damper can do; weights
-  tuned by an Optuna study against the best of passive, ADD, PDD, skyhook and SH-ADD (experiments/configs/tune/quarter_car_schemes.yaml).
-  Run it with scheme: direct.'
+name: quarter_car_tuned_direct_trial97
+description: Paper quarter car, comfort-oriented (absorbed-power weighted body acceleration),
+  measuring suspension deflection and its rate; force weight sized for a 2000-40000
+  N s/m damper.
 plant:
   kind: quarter_car
   parameters: {}
-nominal_damping: 9967.71994502901
+nominal_damping: 5176.193856174835
 disturbances:
 - input: x_r
   weight:
     integrator:
       gain: 0.05
-      corner: 1.587699760403481
+      corner: 0.25426520429532107
 performance:
 - output: a_s
   weight:
     absorbed_power:
-      gain: 0.35898626815085627
+      gain: 2.4775795901815636
 - output: x_def
   weight:
-    constant: 0.5698091157795006
+    constant: 19.49289016188104
 - output: tire_force
   weight:
-    constant: 3.7701807233460235e-06
+    constant: 1.3737526550119321e-06
 - output: u
   weight:
     makeweight:
-      dcgain: 3.797586612003272e-06
+      dcgain: 1.7993447238664616e-05
       crossover:
       - 1097.2
       - 0.00025
-      hfgain: 0.0014215237949213744
+      hfgain: 0.0010069951415205376
       order: 1
 measurements:
 - output: x_def
@@ -105,6 +111,6 @@ measurements:
     constant: 0.01
 - output: v_s
   noise:
-    constant: 0.01
+    constant: 0.003
 solver:
-  backoff: 0.1552052019770092
+  backoff: 0.05728840308918619
