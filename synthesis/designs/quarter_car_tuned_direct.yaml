@@ -68,10 +68,10 @@
 #   val_iso_D_25 [validation]: rms_accel 0.983 (Skyhook), absorbed_power_paper 0.849 (Skyhook),
 #     max_travel 1.213 (SH-ADD), rms_tire_force_ratio 1.042 (SH-ADD)
 #
-name: quarter_car_tuned_direct_trial97
-description: Paper quarter car, comfort-oriented (absorbed-power weighted body acceleration),
-  measuring suspension deflection and its rate; force weight sized for a 2000-40000
-  N s/m damper.
+name: quarter_car_tuned_direct
+description: >-
+  Paper quarter car, direct scheme, K measuring x_def, v_def and the body velocity v_s; weights tuned
+  (worst case over five roads) against continuous skyhook on RMS and PDD on absorbed power.
 plant:
   kind: quarter_car
   parameters: {}
