@@ -107,4 +107,8 @@ measurements:
   noise:
     constant: 0.01
 solver:
+  # The study ran on the LMI route to gamma_opt (before the Riccati route became the default);
+  # H-infinity controllers at one gamma are not unique, and the semi-active loop tells them apart
+  # (on the Riccati route this design loses 4-7 % RMS acceleration), so the route is pinned.
+  min_gamma: lmi
   backoff: 0.08460235111071897

@@ -16,18 +16,20 @@
 # all six (worst ratios 0.998 and 0.989, record below). On the tuning roads it beats skyhook on RMS
 # on all five (worst 0.973) and PDD on absorbed power on four (tune_iso_B_20: 1.14x PDD).
 # On the roads of `semiactive reproduce` (not tuning roads, except the Figure 5 stand-in), against
-# the same laws (semiactive run, 5 s, dt 1e-4 s, controller 1 kHz):
+# the same laws (semiactive run, 5 s, dt 1e-4 s, controller 1 kHz; synthesis of commit b605097):
 #   road                          RMS accel vs skyhook   absorbed power vs PDD   vs PDD: RMS / AP
-#   paper_figure5 (tuning road)   0.946                  0.972                   -13.2 % / -2.8 %
-#   ISO 8608 C 20 m/s seed 1      1.015                  0.965                   -24.6 % / -3.5 %
-#   ISO 8608 B 12 m/s seed 3      1.001                  0.888                   -25.7 % / -11.2 %
-# So it ties skyhook on RMS there (within 1.5 %) while beating PDD on absorbed power -- one design
-# that is at or near the best of both classical laws. It does not reach the paper's -23 % absorbed
-# power against PDD on the Figure 5 stand-in (-2.8 %).
-# Measured with Dk free (synthesis.lmi.DHAT_ZERO_WHEN_D11_ZERO = False): this design's feedthrough
-# from v_s matters (strictly proper, it loses 3 % RMS on the Figure 5 stand-in).
+#   paper_figure5 (tuning road)   0.943                  0.955                   -13.5 % / -4.5 %
+#   ISO 8608 C 20 m/s seed 1      1.024                  0.978                   -24.0 % / -2.2 %
+#   ISO 8608 B 12 m/s seed 3      1.017                  0.899                   -24.5 % / -10.1 %
+# So on those two roads it is within 2.5 % of skyhook on RMS while beating PDD on absorbed power:
+# the road-to-road spread of the ratio to skyhook (0.95-1.02 over the 13 roads above) is as large
+# as the margin. It does not reach the paper's -23 % absorbed power against PDD on the Figure 5
+# stand-in (-4.5 %).
+# Synthesis: Dk free (synthesis.lmi.DHAT_ZERO_WHEN_D11_ZERO = False) and the LMI route to gamma_opt
+# (solver.min_gamma below), as in the study; strictly proper, or on the Riccati route, this design
+# loses 3-7 % RMS acceleration (an H-infinity controller at a given gamma is not unique).
 #
-# The study's record (written by semiactive tune):
+# The study's record (written by semiactive tune; its numbers are from the synthesis of commit fdff444):
 # Tuned by `semiactive tune experiments/configs/tune/quarter_car_direct.yaml` (Optuna
 #     study 'quarter_car_tuned_direct', sampler tpe, seed 0): trial 97 of 160 finished (2 failed),
 #     on the feasible Pareto front.
@@ -113,4 +115,8 @@ measurements:
   noise:
     constant: 0.003
 solver:
+  # The study ran on the LMI route to gamma_opt (before the Riccati route became the default);
+  # H-infinity controllers at one gamma are not unique, and the semi-active loop tells them apart
+  # (on the Riccati route this design loses 4-7 % RMS acceleration), so the route is pinned.
+  min_gamma: lmi
   backoff: 0.05728840308918619
