@@ -150,7 +150,7 @@ def _named(P, K, nmeas, ncon):
 @single_blas_thread
 def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_region=None,
             time_limit=None, solver_options=None, tol=1e-3, formulation="auto",
-            cap_factor=1.0, scale=True, rank_tol=1e-8, min_gamma="auto"):
+            cap_factor=1.0, scale=True, rank_tol=1e-8, min_gamma="auto", feedthrough="auto"):
     """H-infinity synthesis of a full-order controller, with a certificate.
 
     Parameters
@@ -202,6 +202,11 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
         the Riccati gamma iteration on regular plants with ``D11 = 0`` (exact
         and fast; the margin solve at ``(1 + backoff) gamma_opt`` confirms it)
         and the minimum-gamma LMI otherwise.
+    feedthrough : {"auto", "free"}
+        The controller's ``Dk``: "auto" fixes it to 0 when ``D11 = 0`` (no
+        loss in gamma, a smaller LMI); "free" keeps it a variable. The two
+        give different controllers at the same gamma, and the semi-active loop
+        tells them apart (a direct-scheme design measuring v_s wants "free").
 
     Returns
     -------
@@ -244,16 +249,16 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
                    solver_options=None if solver_options is None else
                    types.MappingProxyType(dict(solver_options)),
                    tol=tol, formulation=formulation, cap_factor=cap_factor, scale=scale,
-                   rank_tol=rank_tol, min_gamma=min_gamma)
+                   rank_tol=rank_tol, min_gamma=min_gamma, feedthrough=feedthrough)
     data = partition_plant(P, nmeas, ncon)
     if method == "riccati":
         given = dict(gamma=gamma, backoff=backoff, pole_region=pole_region,
                      time_limit=time_limit, solver_options=solver_options,
                      formulation=formulation, cap_factor=cap_factor, scale=scale,
-                     min_gamma=min_gamma)
+                     min_gamma=min_gamma, feedthrough=feedthrough)
         lmi_only = dict(gamma=None, backoff=0.01, pole_region=None, time_limit=None,
                         solver_options=None, formulation="auto", cap_factor=1.0, scale=True,
-                        min_gamma="auto")
+                        min_gamma="auto", feedthrough="auto")
         for name, default in lmi_only.items():
             if given[name] != default:
                 raise ValueError(f"option {name}={given[name]!r} does not apply to "
@@ -275,7 +280,7 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
                            pole_region=pole_region, cap_factor=cap_factor,
                            formulation=formulation, scale=scale,
                            solver_options=solver_options, time_limit=time_limit,
-                           min_gamma=min_gamma)
+                           min_gamma=min_gamma, feedthrough=feedthrough)
         # status of the solve K was reconstructed from (solve_lmi warned if inaccurate)
         inaccurate = design.solution.stats.status != "optimal"
         K = design.K

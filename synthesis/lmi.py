@@ -80,6 +80,7 @@ per block and certify the assembled controller on the full plant.
 
 from __future__ import annotations
 
+import contextvars
 import math
 import threading
 import time
@@ -622,13 +623,17 @@ def region_constraints(d: PlantPartition, v, region: PoleRegion) -> list:
     return cons
 
 
-#: Fix ``Dhat = Dk = 0`` when ``D11 = 0`` (see `_dhat_zero`). Off: the strictly proper
-#: controller reaches the same gamma but not the same semi-active loop. In the direct scheme
-#: a design that measures v_s wants a feedthrough (skyhook *is* a static v_s -> force gain):
-#: the Pareto designs of experiments/configs/tune/quarter_car_direct.yaml, re-evaluated with
-#: Dk = 0, lost up to 10 % absorbed power and 3 % RMS acceleration on held-out roads, and every
-#: shipped design's record was measured with Dk free. Kept as a switch for speed measurements.
-DHAT_ZERO_WHEN_D11_ZERO = False
+#: Fix ``Dhat = Dk = 0`` when ``D11 = 0`` (see `_dhat_zero`) unless a solve asks for
+#: ``feedthrough="free"``; a switch for measurements.
+DHAT_ZERO_WHEN_D11_ZERO = True
+
+#: The ``feedthrough`` option of the `solve_lmi` call in progress (per thread / task).
+#: ``"free"`` keeps Dk a variable: the strictly proper K reaches the same gamma but not the
+#: same semi-active loop -- in the direct scheme a design that measures v_s wants a
+#: feedthrough (skyhook *is* a static v_s -> force gain); the tuned designs were tuned
+#: with Dk free and pin it (solver: {feedthrough: free}).
+_FEEDTHROUGH: contextvars.ContextVar[str] = contextvars.ContextVar("feedthrough", default="auto")
+FEEDTHROUGH_MODES = ("auto", "free")
 
 
 def _dhat_zero(d: PlantPartition) -> bool:
@@ -640,7 +645,7 @@ def _dhat_zero(d: PlantPartition) -> bool:
     variables, and in the reduced form the w columns with ``B1 = 0`` (sensor
     noises) and the z rows with ``C1 = 0`` (control-force weights) decouple and
     are dropped (`_lmi_constraints`)."""
-    return DHAT_ZERO_WHEN_D11_ZERO and not np.any(d.D11)
+    return _FEEDTHROUGH.get() == "auto" and DHAT_ZERO_WHEN_D11_ZERO and not np.any(d.D11)
 
 
 def _new_vars(d: PlantPartition, formulation: str, gamma) -> _Vars:
@@ -1080,11 +1085,27 @@ def finish_controller(d0: PlantPartition, ds: PlantPartition, sc: Scaling, sol: 
 # --------------------------------------------------------------------------
 
 @single_blas_thread
-def solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
-              backoff: float = 0.01, pole_region=None, cap_factor: float = 1.0,
-              formulation: str = "auto", scale: bool = True,
-              solver_options: Mapping | None = None,
-              time_limit: float | None = None, min_gamma: str = "auto") -> LmiDesign:
+def solve_lmi(P, nmeas: int, ncon: int, *, feedthrough: str = "auto", **options) -> LmiDesign:
+    """`_solve_lmi` with the controller's feedthrough ``Dk`` chosen by ``feedthrough``.
+
+    ``"auto"``: ``Dk = 0`` when ``D11 = 0`` (lossless for gamma, fewer
+    variables, smaller cones); ``"free"``: ``Dk`` is always a variable. The
+    other options are `_solve_lmi`'s.
+    """
+    if feedthrough not in FEEDTHROUGH_MODES:
+        raise ValueError(f"feedthrough must be one of {FEEDTHROUGH_MODES}, got {feedthrough!r}")
+    token = _FEEDTHROUGH.set(feedthrough)
+    try:
+        return _solve_lmi(P, nmeas, ncon, **options)
+    finally:
+        _FEEDTHROUGH.reset(token)
+
+
+def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
+               backoff: float = 0.01, pole_region=None, cap_factor: float = 1.0,
+               formulation: str = "auto", scale: bool = True,
+               solver_options: Mapping | None = None,
+               time_limit: float | None = None, min_gamma: str = "auto") -> LmiDesign:
     """LMI synthesis and reconstruction of a full-order controller (no certificate).
 
     Parameters

@@ -994,7 +994,8 @@ def hinfsyn_mirror(P, nmeas: int, ncon: int, *, gamma: float | None = None, back
                    pole_region=None, time_limit: float | None = None, solver_options: Mapping | None = None,
                    tol: float = 1e-3, formulation: str = "auto", cap_factor: float = 1.0, scale: bool = True,
                    rank_tol: float = 1e-8, symmetry_tol: float = 1e-9, parallel: bool = False,
-                   worker_timeout: float = 1800.0, plant=None, min_gamma: str = "auto") -> MirrorDesign:
+                   worker_timeout: float = 1800.0, plant=None, min_gamma: str = "auto",
+                   feedthrough: str = "auto") -> MirrorDesign:
     """H-infinity synthesis of a mirror-symmetric plant by its two halves, certified on the full plant.
 
     The options are those of `synthesis.hinfsyn` with ``method="lmi"``; each
@@ -1009,7 +1010,7 @@ def hinfsyn_mirror(P, nmeas: int, ncon: int, *, gamma: float | None = None, back
         Generalized plant, mirror symmetric (see `split_mirror`).
     nmeas, ncon : int
         Its partition.
-    gamma, backoff, pole_region, time_limit, solver_options, tol, formulation, cap_factor, scale, rank_tol, min_gamma
+    gamma, backoff, pole_region, time_limit, solver_options, tol, formulation, cap_factor, scale, rank_tol, min_gamma, feedthrough
         As in `synthesis.hinfsyn`.
     symmetry_tol : float
         Tolerance of the symmetry test (`split_mirror`'s ``tol``).
@@ -1065,7 +1066,7 @@ def hinfsyn_mirror(P, nmeas: int, ncon: int, *, gamma: float | None = None, back
         raise ValueError(f"worker_timeout must be a finite number of seconds > 0, got {worker_timeout!r}")
     lmi_options = dict(gamma=gamma, backoff=backoff, pole_region=pole_region, cap_factor=cap_factor,
                        formulation=formulation, scale=scale, solver_options=solver_options,
-                       time_limit=time_limit, min_gamma=min_gamma)
+                       time_limit=time_limit, min_gamma=min_gamma, feedthrough=feedthrough)
     split = split_mirror(P, nmeas, ncon, tol=symmetry_tol, plant=plant)
     split_time = time.perf_counter() - t0
 

@@ -134,8 +134,8 @@ def test_model_following_solves_the_algebraic_loop_of_an_acceleration_measuremen
     data = yaml.safe_load(WEIGHTS.read_text())
     data["measurements"].append({"output": "a_s", "noise": {"constant": 0.05}})
     design = synthesize(design_from_dict(data))
-    # a known feedthrough on a_s is added by hand (0.05 N per m/s^2), whatever hinfsyn returned (a
-    # strictly proper K when synthesis.lmi.DHAT_ZERO_WHEN_D11_ZERO is set), so the loop is algebraic
+    # hinfsyn returns a strictly proper K when D11 = 0 (Dk = 0 loses nothing there, DGKF 1989),
+    # so the feedthrough on a_s this test needs is added by hand (0.05 N per m/s^2)
     import dataclasses
     K = design.K
     D_ff = np.asarray(K.D, dtype=float).copy()

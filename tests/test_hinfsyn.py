@@ -476,3 +476,28 @@ def test_backoff_solves_at_the_first_level_on_ill_conditioned_weights(variant, b
     # no controller beats the optimum: a certified norm below gamma_opt means gamma_opt is
     # overestimated (before the fix: 0.68..0.99 gamma_opt on these plants)
     assert res.certified_norm >= res.gamma_opt * (1 - 1e-4)
+
+
+def test_feedthrough_free_keeps_dk_a_variable_and_auto_makes_k_strictly_proper():
+    """feedthrough="auto" fixes Dk = 0 when D11 = 0 (DGKF 1989: lossless for gamma); "free" keeps it.
+
+    Reference: the shipped quarter-car design (D11 = 0). Both controllers are certified at their
+    level, and the levels agree to the back-off tolerance (the same gamma is reachable either way);
+    "free" gives a controller with a nonzero feedthrough, which the semi-active loop tells apart.
+    """
+    from synthesis.design import load_design, shipped_design, synthesize
+
+    spec = load_design(shipped_design("quarter_car"))
+    strict = synthesize(spec)
+    free = synthesize(spec.model_copy(update={"solver": {**dict(spec.solver), "feedthrough": "free"}}))
+    assert np.all(np.asarray(strict.K.D) == 0.0)
+    assert np.max(np.abs(np.asarray(free.K.D))) > 1e-6
+    for design in (strict, free):  # independent closed-loop norm at or below the reported level
+        assert design.certified_norm <= design.result.gamma * (1 + 1e-3)
+    assert free.result.gamma == pytest.approx(strict.result.gamma, rel=2e-3)
+
+
+def test_feedthrough_option_is_checked():
+    with pytest.raises(ValueError, match="feedthrough must be one of"):
+        from synthesis.lmi import solve_lmi
+        solve_lmi(None, 1, 1, feedthrough="zero")

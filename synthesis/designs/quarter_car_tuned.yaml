@@ -107,8 +107,10 @@ measurements:
   noise:
     constant: 0.01
 solver:
-  # The study ran on the LMI route to gamma_opt (before the Riccati route became the default);
-  # H-infinity controllers at one gamma are not unique, and the semi-active loop tells them apart
-  # (on the Riccati route this design loses 4-7 % RMS acceleration), so the route is pinned.
+  # The study ran on the LMI route to gamma_opt with Dk free (before the Riccati route and the
+  # strictly proper K became the defaults). H-infinity controllers at one gamma are not unique and
+  # the semi-active loop tells them apart (on today's defaults this design loses 3-7 % RMS
+  # acceleration), so the study's synthesis is pinned.
   min_gamma: lmi
+  feedthrough: free
   backoff: 0.08460235111071897

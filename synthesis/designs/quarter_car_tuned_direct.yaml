@@ -25,7 +25,7 @@
 # the road-to-road spread of the ratio to skyhook (0.95-1.02 over the 13 roads above) is as large
 # as the margin. It does not reach the paper's -23 % absorbed power against PDD on the Figure 5
 # stand-in (-4.5 %).
-# Synthesis: Dk free (synthesis.lmi.DHAT_ZERO_WHEN_D11_ZERO = False) and the LMI route to gamma_opt
+# Synthesis: Dk free (solver.feedthrough) and the LMI route to gamma_opt
 # (solver.min_gamma below), as in the study; strictly proper, or on the Riccati route, this design
 # loses 3-7 % RMS acceleration (an H-infinity controller at a given gamma is not unique).
 #
@@ -115,8 +115,10 @@ measurements:
   noise:
     constant: 0.003
 solver:
-  # The study ran on the LMI route to gamma_opt (before the Riccati route became the default);
-  # H-infinity controllers at one gamma are not unique, and the semi-active loop tells them apart
-  # (on the Riccati route this design loses 4-7 % RMS acceleration), so the route is pinned.
+  # The study ran on the LMI route to gamma_opt with Dk free (before the Riccati route and the
+  # strictly proper K became the defaults). H-infinity controllers at one gamma are not unique and
+  # the semi-active loop tells them apart (on today's defaults this design loses 3-7 % RMS
+  # acceleration), so the study's synthesis is pinned.
   min_gamma: lmi
+  feedthrough: free
   backoff: 0.05728840308918619
