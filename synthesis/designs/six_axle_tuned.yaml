@@ -19,6 +19,14 @@
 # acceleration is 2.7 % above PDD's (the shipped weights: 0.4 %). It improves on the shipped weights
 # on heave comfort and absorbed power on every road. It does NOT beat continuous skyhook at c_max,
 # which every corner realizes independently: 1.08-1.37x its RMS heave acceleration (record below).
+# On reproduce's roads (semiactive run, synthesis of commit fefac51; same ratios to PDD):
+#   paper_figure9 (tuning)             0.704 0.718 0.995 0.682 0.875 0.760  0.693 0.682 1.044 0.767 0.901 0.825
+#   ISO C coherent 20 m/s seed 2       0.830 1.007 0.868 0.596 0.696 0.762  0.818 0.981 0.945 0.796 0.662 0.854
+#   (held out)
+# (the shipped weights now synthesize on the Riccati route, hence other numbers than in the study).
+# So on reproduce's held-out ISO C coherent road its absorbed power is 0.7 % above PDD's: the
+# issue's "better than PDD on every metric there" is not met; on the tuning ISO C road (18 m/s,
+# another seed) it is 22 % below. Road-to-road spread, not overfitting of one metric, decides it.
 # Only 8 of the 40 trials met the pitch constraint (pitch <= PDD's on both tuning roads), and
 # the study's front is this one design: more trials would likely find better ones.
 #
