@@ -88,4 +88,10 @@ measurements:
     noise: {constant: 1.0e-2}
 
 structure: mirror                # two exact halves; `full` solves one large LMI
-solver: {}
+solver:
+  # The synthesis this design's record was measured with: the LMI route to gamma_opt, Dk free.
+  # On today's defaults (Riccati route, Dk = 0) the assembled K has 17 unstable poles: certified
+  # in the model-following loop, but in the direct scheme (K around the saturating real dampers)
+  # the loop falls apart (RMS heave 2-4x skyhook's instead of 1.08-1.27x).
+  min_gamma: lmi
+  feedthrough: free
