@@ -148,7 +148,7 @@ def _quarter_car_section(repeats: int, print_fn) -> bool:
     path = shipped_design("quarter_car")
     best, first, cpu, design = _timed_cpu(lambda: synthesize(path), repeats + 1)
     earlier, earlier_first, earlier_cpu, earlier_design = _timed_cpu(
-        lambda: synthesize(path, min_gamma="lmi"), repeats + 1)
+        lambda: synthesize(path, min_gamma="lmi", feedthrough="free"), repeats + 1)
     result = design.result
     generalized = design.generalized_plant
     peer = slycot_peer(generalized.P, generalized.nmeas, generalized.ncon)
@@ -156,7 +156,7 @@ def _quarter_car_section(repeats: int, print_fn) -> bool:
     print_fn(f"quarter car ({path.name}: P {P.nstates} states, {P.ninputs - generalized.ncon} w, "
              f"{P.noutputs - generalized.nmeas} z, {generalized.ncon} u, {generalized.nmeas} y); "
              f"whole design = read + build P + LMI + certificate, best of {repeats + 1}; "
-             f"earlier = gamma_opt by the minimum-gamma LMI (min_gamma='lmi'); {_load_note()}:")
+             f"earlier = gamma_opt by the minimum-gamma LMI, Dk free (min_gamma='lmi', feedthrough='free'); {_load_note()}:")
     _print_table(print_fn, [
         ("this toolkit (LMI)", best, first, result.gamma_opt, result.gamma, result.certified_norm,
          result.certificate.certified, cpu, result.conditioning.controller_matrix_norm),
@@ -193,11 +193,15 @@ def _six_axle_design(path, parallel: bool = False, **options) -> tuple[MirrorDes
 
 def _six_axle_section(runs: int, full: bool, print_fn) -> bool:
     path = shipped_design("six_axle")
-    serial_elapsed, serial_first, serial_cpu, (serial, _) = _timed_cpu(lambda: _six_axle_design(path), runs)
-    elapsed, first, cpu, (mirror, generalized) = _timed_cpu(lambda: _six_axle_design(path, parallel=True),
-                                                            runs)
+    # the shipped file pins the earlier route (its record was measured with it): the "today" rows
+    # override it with the defaults, the "earlier" row is the file as shipped
+    today = dict(min_gamma="auto", feedthrough="auto")
+    serial_elapsed, serial_first, serial_cpu, (serial, _) = _timed_cpu(lambda: _six_axle_design(path, **today),
+                                                                       runs)
+    elapsed, first, cpu, (mirror, generalized) = _timed_cpu(
+        lambda: _six_axle_design(path, parallel=True, **today), runs)
     old_elapsed, old_first, old_cpu, (old, _) = _timed_cpu(
-        lambda: _six_axle_design(path, min_gamma="lmi"), 1)
+        lambda: _six_axle_design(path, min_gamma="lmi", feedthrough="free"), 1)
     result = mirror.result
     P = generalized.P
     peer = slycot_peer(P, generalized.nmeas, generalized.ncon)
@@ -206,7 +210,7 @@ def _six_axle_section(runs: int, full: bool, print_fn) -> bool:
              f"whole design = read + build P + mirror split + two LMIs (serial, the default, or "
              f"parallel=True: two threads) + certificate of the assembled K on the full plant, best of "
              f"{runs} (halves: last parallel run; the target is checked on the parallel time); earlier = "
-             f"gamma_opt by the minimum-gamma LMI (min_gamma='lmi'), serial, 1 run; {_load_note()}:")
+             f"gamma_opt by the minimum-gamma LMI, Dk free (the shipped file's pins), serial, 1 run; {_load_note()}:")
     rows = [("this toolkit (mirror, serial)", serial_elapsed, serial_first, serial.result.gamma_opt,
              serial.result.gamma, serial.result.certified_norm, serial.result.certificate.certified,
              serial_cpu, serial.result.conditioning.controller_matrix_norm),
