@@ -198,7 +198,7 @@ def test_shipped_hinf_design_name_still_works(tmp_path, monkeypatch):
 @pytest.mark.parametrize("params, pattern", [
     ("{design: weights/absent.yaml}", r"controllers\[1\]\.params\.design: no such file '.*/study/weights/absent\.yaml' "
                                       r"\(relative paths are relative to the experiment file's folder; or the name of "
-                                      r"a shipped design: quarter_car, .*six_axle\)"),
+                                      r"a shipped design: quarter_car, .*six_axle(, [a-z_]+)*\)"),
     ("{design: quarter_cars}", r"controllers\[1\]\.params\.design: no such file"),
     ("{controller: K.json}", r"controllers\[1\]\.params\.controller: no such file '.*/study/K\.json'"),
     ("{design: 3}", r"controllers\[1\]\.params\.design: expected a file path \(a string\), got 3"),
