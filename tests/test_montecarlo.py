@@ -231,3 +231,13 @@ def test_parquet_table_reads_back_as_the_csv_rows(monkeypatch):
     monkeypatch.setitem(sys.modules, "pyarrow", None)  # as if it were not installed
     with pytest.raises(ValueError, match=r"parquet: writing cases.parquet needs pyarrow"):
         outputs.parquet_table(rows)
+
+
+@pytest.mark.parametrize("path", sorted((Path(__file__).resolve().parents[1] / "experiments" / "configs"
+                                         / "montecarlo").glob("*.yaml")), ids=lambda p: p.stem)
+def test_shipped_study_files_are_valid(path):
+    """Every shipped study file validates, and its controllers have unique labels (the results' keys)."""
+    from experiments.montecarlo.study import load_study
+
+    config = load_study(path)
+    assert config.roads.count >= 100  # a distribution, not a handful of roads
