@@ -146,11 +146,11 @@ def synthesis_fingerprint() -> str:
     """
     import importlib.metadata
 
+    import controllers.hinf
     import synthesis
 
     digest = hashlib.sha256()
-    package = Path(synthesis.__file__).parent
-    sources = sorted(package.glob("*.py")) + [package.parent / "controllers" / "hinf.py"]
+    sources = sorted(Path(synthesis.__file__).parent.glob("*.py")) + [Path(controllers.hinf.__file__)]
     for source in sources:
         digest.update(source.name.encode() + b"\0" + source.read_bytes() + b"\0")
     for library in ("cvxpy", "clarabel", "numpy", "scipy", "control", "slycot"):

@@ -96,8 +96,6 @@ def test_fingerprint_changes_with_the_synthesis_source(tmp_path, monkeypatch):
 
     fake = tmp_path / "synthesis"
     fake.mkdir()
-    (fake.parent / "controllers").mkdir()
-    (fake.parent / "controllers" / "hinf.py").write_text("# hinf\n")
     (fake / "__init__.py").write_text("# one version\n")
     monkeypatch.setattr(synthesis, "__file__", str(fake / "__init__.py"))
     synthesis_fingerprint.cache_clear()

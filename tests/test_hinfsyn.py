@@ -501,3 +501,12 @@ def test_feedthrough_option_is_checked():
     with pytest.raises(ValueError, match="feedthrough must be one of"):
         from synthesis.lmi import solve_lmi
         solve_lmi(None, 1, 1, feedthrough="zero")
+
+
+def test_bad_feedthrough_in_a_weights_file_names_the_field():
+    from synthesis.design import load_design, shipped_design, synthesize
+
+    spec = load_design(shipped_design("quarter_car"))
+    bad = spec.model_copy(update={"solver": {**dict(spec.solver), "feedthrough": "zero"}})
+    with pytest.raises(ValueError, match=r"solver\.feedthrough: feedthrough must be one of \('auto', 'free'\)"):
+        synthesize(bad)
