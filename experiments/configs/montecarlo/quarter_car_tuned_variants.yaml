@@ -7,6 +7,7 @@ controllers:
   - {name: passive, params: {c: 5000}}
   - {name: pdd}
   - {name: skyhook_continuous}
+  - {name: lq}                   # clipped-optimal LQ (controllers.lq): the best causal RMS law on reproduce's roads
   - {name: hinf, params: {design: quarter_car_tuned_direct, scheme: direct}, label: Hinf_direct_tuned}
   - {name: hinf, params: {design: quarter_car_tuned}, label: Hinf_tuned}
 roads:
