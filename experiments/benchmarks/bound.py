@@ -36,9 +36,11 @@ def _cpu_seconds() -> float:
 def _case(label: str, problem: Any, target: float) -> bool:
     from experiments.bound.compute import compute_bound
 
+    load_before = os.getloadavg()
     wall, cpu = time.perf_counter(), _cpu_seconds()
     result = compute_bound(problem, active=False)
     wall, cpu = time.perf_counter() - wall, _cpu_seconds() - cpu
+    load_after = os.getloadavg()
     s = result.semiactive
     best = min((run.metrics[problem.metric], name) for name, run in result.causal.items())
     passed = cpu <= target
@@ -46,7 +48,9 @@ def _case(label: str, problem: Any, target: float) -> bool:
           f"{problem.model.n_z} states")
     print(f"  IPOPT {s.status}: {s.iterations} iterations, solve {s.seconds:.1f} s wall "
           f"(from {s.warm_start})")
-    print(f"  total {wall:.1f} s wall, {cpu:.1f} s CPU (target {target:.0f} s CPU): {'PASS' if passed else 'FAIL'}")
+    print(f"  total {wall:.1f} s wall, {cpu:.1f} s CPU (target {target:.0f} s CPU): {'PASS' if passed else 'FAIL'}; "
+          f"load average {load_before[0]:.1f} before, {load_after[0]:.1f} after (2 cores: above 2 the wall time "
+          f"includes waiting for the CPU and the CPU time is inflated by sharing the caches)")
     print(f"  {problem.metric}: passive {result.passive.metrics[problem.metric]:.4g}, best causal "
           f"{best[1]} {best[0]:.4g}, optimum {result.optimum:.4g} (ratio {result.optimum / best[0]:.3f}); "
           f"replay {100 * result.replay.relative_difference:+.4f} %")

@@ -3,9 +3,10 @@
 :func:`compute_bound` runs, in order:
 
 1. the passive car (``PASSIVE_DAMPING``; its maximum travel is the default
-   travel limit), PDD and SH-ADD (the warm starts) and any further causal
-   laws given, through the harness;
-2. the semi-active optimum from the best warm start
+   travel limit), PDD and SH-ADD and any further causal laws given, through
+   the harness;
+2. the semi-active optimum from the best warm start (passive, PDD or SH-ADD:
+   the lowest objective among those within the limits)
    (:func:`experiments.bound.semiactive.solve_semiactive`);
 3. the replay of the optimal ``c(t)`` through the harness (NumPy engine),
    which must reproduce the OCP's metric within :data:`REPLAY_TOLERANCE`;
@@ -192,6 +193,9 @@ def compute_bound(problem: BoundProblem, causal: Mapping[str, Any] | None = None
         runs[label], _ = _causal_run(problem, label, controller, travel_limit, law_engine)
         say(f"  {label}: {problem.metric} {runs[label].metrics[problem.metric]:.6g}")
     warm = {label: runs[label].damping for label in WARM_START_LAWS}
+    # The passive car meets the default travel limit by construction; on the 6-axle roads the default-gain
+    # warm-start laws either exceed the limit or score far worse than passive, so it is often the best start.
+    warm[passive.label] = passive.damping
     found = solve_semiactive(problem, warm, travel_limit, ipopt_options=dict(ipopt_options or {}))
     say(f"  semi-active optimum: {problem.metric_of(found.rollout.mean_square):.6g} ({found.status}, "
         f"{found.iterations} iterations, {found.seconds:.1f} s, from {found.warm_start})")

@@ -140,12 +140,16 @@ def add_report_section(report: Any, bounds: list[ScenarioBound]) -> None:
                      "-" if best is None else f"{best[0]} {best[1]:.4g}", f"{r.optimum:.4g}",
                      "-" if r.active_bound is None else f"{r.active_bound:.4g}",
                      f"{100 * r.replay.relative_difference:+.4f} %", f"{1e3 * r.travel_limit:.1f}",
-                     f"{r.semiactive.iterations} / {r.semiactive.seconds:.0f} s",
+                     f"{r.semiactive.iterations} / {r.semiactive.seconds:.0f} s"
+                     + ("" if r.semiactive.converged else " (budget reached)"),
                      ", ".join(check["outside_limits"]) or "none"))
         text = (f"{b.vehicle} on {b.road}: active {'-' if r.active_bound is None else format(r.active_bound, '.4g')}"
                 f" <= optimum {r.optimum:.4g} <= best causal law within the limits "
                 f"{'-' if best is None else f'{best[0]} {best[1]:.4g}'} ({r.metric}); replay "
                 f"{100 * r.replay.relative_difference:+.3f} %")
+        if not r.semiactive.converged:
+            text += (f"; IPOPT stopped at its budget ({r.semiactive.status}, {r.semiactive.iterations} iterations):"
+                     f" the optimum column is an achievable schedule, not a local optimum")
         if check["violations"]:
             text += "; violated: " + "; ".join(check["violations"])
         verdicts.append(VerdictItem("holds" if check["holds"] and r.replay_ok else "does not hold", text))

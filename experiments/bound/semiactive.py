@@ -38,8 +38,15 @@ INFEASIBLE_STATUSES = ("Infeasible_Problem_Detected",)
 #: Smallest problem (controller samples) whose sample functions are compiled to C (the compile is cached).
 JIT_MIN_SAMPLES = 1500
 #: Default IPOPT options (overridable through ``ipopt_options``).
+#: ``mumps_pivot_order`` 6 (QAMD): the same iterates as MUMPS's automatic choice, about a third less time
+#: in the linear solves of the 6-axle KKT system (measured on a 0.5 s road).
 DEFAULT_IPOPT = {"tol": 1e-8, "acceptable_tol": 1e-6, "max_iter": 500, "mu_strategy": "adaptive",
-                 "print_level": 0, "sb": "yes", "linear_solver": "mumps"}
+                 "print_level": 0, "sb": "yes", "linear_solver": "mumps", "mumps_pivot_order": 6}
+#: Overrides for a vehicle (several corners): a monotone barrier from 1e-3 took 22 % fewer iterations than
+#: the adaptive one on the 6-axle (0.5 s road, 138 vs 176), and an iteration budget, since one iteration
+#: of the 5 s problem costs seconds: IPOPT stopped at the budget returns the schedule it reached, an
+#: achievable value (re-simulated and replayed), reported with its status, not a local optimum.
+VEHICLE_IPOPT = {"mu_strategy": "monotone", "mu_init": 1e-3, "max_iter": 120}
 
 
 class BoundInfeasible(ValueError):
@@ -101,6 +108,11 @@ class SemiActiveOptimum:
     seconds: float
     warm_start: str
     attempts: tuple[tuple[str, str, float], ...] = ()
+
+    @property
+    def converged(self) -> bool:
+        """Whether IPOPT met its tolerance (else: stopped at its budget, an achievable, not optimal, value)."""
+        return self.success
 
 
 class _Stepper:
@@ -175,7 +187,7 @@ def solve_semiactive(problem: BoundProblem, warm_starts: dict[str, np.ndarray], 
     travel_limit : float
         ``|x_def|`` bound [m] (resolved: :func:`experiments.bound.problem.resolved_travel_limit`).
     ipopt_options : dict, optional
-        Overrides of :data:`DEFAULT_IPOPT`.
+        Overrides of :data:`DEFAULT_IPOPT` (and, for a vehicle, of :data:`VEHICLE_IPOPT`).
 
     Raises
     ------
@@ -248,6 +260,8 @@ def _solve_from(problem: BoundProblem, s: _Stepper, label: str, start: Rollout, 
     W0 = np.vstack([start.z[:N].T / scale_z[:, None], start.c.T / C_SCALE])  # (n_w, N)
     x0 = np.concatenate([W0.ravel(order="F"), start.z[N] / scale_z])
     options = dict(DEFAULT_IPOPT)
+    if n_c > 1:
+        options.update(VEHICLE_IPOPT)
     options.update(ipopt_options or {})
     solver = ca.nlpsol("semiactive_bound", "ipopt", {"x": nlp.x, "f": nlp.f, "g": nlp.g},
                        {"ipopt": options, "print_time": False, "calc_lam_p": False, "no_nlp_grad": True, "grad_f": nlp.grad_f, "jac_g": nlp.jac_g,
