@@ -155,3 +155,62 @@ def test_six_axle_bound_on_a_short_road_brackets_and_replays():
     assert abs(result.replay.relative_difference) <= REPLAY_TOLERANCE
     assert result.active_bound <= result.optimum < result.passive.metrics[RIDE_INDEX]
     assert result.beaten_by() == []
+
+
+def test_vehicle_solves_get_the_monotone_barrier_and_an_iteration_budget():
+    """The quarter car keeps the defaults; a vehicle gets VEHICLE_IPOPT; explicit options win over both."""
+    from experiments.bound.semiactive import DEFAULT_IPOPT, VEHICLE_IPOPT, solver_options
+
+    damper = SemiActiveDamper.paper()
+    road = CosineBump(height=0.05, length=1.0, position=0.3, speed=10.0, name="bump")
+    car = solver_options(BoundProblem(QuarterCar.paper(), damper, road, duration=0.3))
+    assert car == DEFAULT_IPOPT and car["mu_strategy"] == "adaptive"
+    truck = BoundProblem(MultiAxleVehicle.paper_six_axle(), damper, road, duration=0.3)
+    options = solver_options(truck)
+    assert options["mu_strategy"] == "monotone" and options["max_iter"] == VEHICLE_IPOPT["max_iter"]
+    assert options["mumps_pivot_order"] == DEFAULT_IPOPT["mumps_pivot_order"]
+    assert solver_options(truck, {"max_iter": 7})["max_iter"] == 7
+
+
+def test_report_says_when_the_solve_stopped_at_its_budget():
+    """A budget-stopped solve is an achievable schedule, not a local optimum: the verdict and the table say so."""
+    from types import SimpleNamespace
+
+    from experiments.bound.reproduce_section import ScenarioBound, add_report_section
+
+    class Section:
+        def __init__(self):
+            self.texts = []
+
+        def section(self, title):
+            return self
+
+        def paragraph(self, text):
+            self.texts.append(text)
+
+        def table(self, header, rows, caption=""):
+            self.texts.extend(" ".join(map(str, row)) for row in rows)
+
+        def verdicts(self, items):
+            self.texts.extend(item.text for item in items)
+
+        def bullets(self, items):
+            self.texts.extend(items)
+
+        def image(self, *args):
+            pass
+
+    metrics = {"ride_index": 0.5, "rms_accel": 1.0, "absorbed_power": 1.0, "wk_rms": 1.0, "max_travel": 0.01}
+    run = SimpleNamespace(metrics=dict(metrics, ride_index=0.8), within_limits=True)
+    problem = SimpleNamespace(metric="ride_index", objective="rms_accel", with_metric=lambda values: dict(values))
+    result = SimpleNamespace(
+        metric="ride_index", problem=problem, optimum=0.3, active_bound=0.05, travel_limit=0.01,
+        passive=SimpleNamespace(metrics=dict(metrics, ride_index=1.0)), causal={"PDD": run},
+        replay=SimpleNamespace(relative_difference=1e-5, metrics=dict(metrics, ride_index=0.3)), replay_ok=True,
+        semiactive=SimpleNamespace(converged=False, status="Maximum_Iterations_Exceeded", iterations=120,
+                                   seconds=500.0))
+    section = Section()
+    add_report_section(SimpleNamespace(section=lambda title: section),
+                       [ScenarioBound("six_axle", "road", result, {"PDD": run.metrics}, b"", frozenset({"PDD"}))])
+    text = "\n".join(section.texts)
+    assert "budget reached" in text and "not a local optimum" in text and "Maximum_Iterations_Exceeded" in text

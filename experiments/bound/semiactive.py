@@ -173,6 +173,16 @@ def passive_rollout(problem: BoundProblem) -> Rollout:
     return cached
 
 
+def solver_options(problem: BoundProblem, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+    """IPOPT's options for ``problem``: :data:`DEFAULT_IPOPT`, then :data:`VEHICLE_IPOPT` for a
+    vehicle (several corners), then ``overrides``."""
+    options = dict(DEFAULT_IPOPT)
+    if problem.plant.n_corners > 1:
+        options.update(VEHICLE_IPOPT)
+    options.update(overrides or {})
+    return options
+
+
 def solve_semiactive(problem: BoundProblem, warm_starts: dict[str, np.ndarray], travel_limit: float,
                      *, ipopt_options: dict[str, Any] | None = None) -> SemiActiveOptimum:
     """Solve the clairvoyant semi-active OCP from the best of ``warm_starts``.
@@ -259,10 +269,7 @@ def _solve_from(problem: BoundProblem, s: _Stepper, label: str, start: Rollout, 
         ubx[k * n_w + n_z:(k + 1) * n_w] = problem.damper.c_max / C_SCALE
     W0 = np.vstack([start.z[:N].T / scale_z[:, None], start.c.T / C_SCALE])  # (n_w, N)
     x0 = np.concatenate([W0.ravel(order="F"), start.z[N] / scale_z])
-    options = dict(DEFAULT_IPOPT)
-    if n_c > 1:
-        options.update(VEHICLE_IPOPT)
-    options.update(ipopt_options or {})
+    options = solver_options(problem, ipopt_options)
     solver = ca.nlpsol("semiactive_bound", "ipopt", {"x": nlp.x, "f": nlp.f, "g": nlp.g},
                        {"ipopt": options, "print_time": False, "calc_lam_p": False, "no_nlp_grad": True, "grad_f": nlp.grad_f, "jac_g": nlp.jac_g,
                         "hess_lag": nlp.hess_lag})
