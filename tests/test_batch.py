@@ -155,8 +155,9 @@ def _kernels_used():
 @needs_compiler
 @pytest.mark.parametrize("law", ["passive", "add", "pdd", "sh_add", "skyhook_continuous"])
 def test_lanes_equal_case_by_case_and_the_casadi_batch(law):
-    """9 cases: two full groups of 4 lanes and one padded; the lanes compute CasADi's instructions in
-    CasADi's order with IEEE rounding, so they equal the CasADi batch (its SX virtual machine) exactly."""
+    """9 cases: full lane groups and one padded (4 lanes with AVX2, 2 without); the lanes compute CasADi's
+    instructions in CasADi's order with IEEE rounding, so they equal the CasADi batch (its SX virtual
+    machine) exactly."""
     controller = controllers.build(law, {}, CAR, DAMPER)
     cases = [SimulationCase(CAR, DAMPER, controller, road(seed % 3, 8.0 + seed), duration=0.4) for seed in range(9)]
     batch._FUNCTIONS.clear()
@@ -181,6 +182,48 @@ def test_lanes_hinf_lagged_variants_mixed_durations_and_threads():
     assert_same(one, cases)
     assert simulate_metrics(cases, backend="lanes", threads=2) == one
     assert simulate_metrics(cases[3], backend="lanes")[0] == one[3]
+
+
+@needs_compiler
+@pytest.mark.parametrize("width, n_lanes", [(2, 2), (2, 6), (4, 8)])
+def test_lanes_layouts_compute_the_same(monkeypatch, width, n_lanes):
+    """Other vector widths, and groups of several interleaved vectors (``generate(lanes=k * width)``),
+    run the same instructions per lane: the same metrics to the bit as the default layout (which the
+    other tests hold to the CasADi batch and to case by case); 7 cases leave a padded group in each."""
+    controller = controllers.build("sh_add", {}, CAR, SemiActiveDamper.paper(bandwidth_hz=30.0))
+    cases = [SimulationCase(CAR, SemiActiveDamper.paper(bandwidth_hz=30.0), controller, road(seed % 3, 8.0 + seed),
+                            duration=0.3) for seed in range(7)]
+    batch._FUNCTIONS.clear()
+    default = simulate_metrics(cases, backend="lanes")
+    monkeypatch.setattr(lanes, "vector_width", lambda cpu=None: width)
+    monkeypatch.setattr(lanes, "lanes_for", lambda work_size, width=None: n_lanes)
+    batch._FUNCTIONS.clear()
+    assert simulate_metrics(cases, backend="lanes") == default
+    assert [entry.kernel.lanes for entry in batch._FUNCTIONS.values()] == [n_lanes]
+    batch._FUNCTIONS.clear()
+
+
+def test_vector_width_from_the_cpu_flags():
+    assert lanes.vector_width("x86_64\nmodel name\t: AMD EPYC\nflags\t\t: fpu sse2 avx avx2 fma\n") == 4
+    assert lanes.vector_width("x86_64\nflags\t\t: fpu sse2 sse4_1\n") == 2
+    assert lanes.vector_width("aarch64\nFeatures\t: fp asimd\n") == 2
+    assert lanes.vector_width() in (2, 4)
+    with pytest.raises(ValueError, match="multiple of the vector width"):
+        lanes.generate(None, lanes=6, steps_per_sample=1, dt=1e-3, n_corners=1, width=4)
+
+
+@pytest.mark.parametrize("duration, dt", [(5.0, 1e-4), (0.3, 1e-4), (0.4, 1e-3), (0.5, 1e-3), (0.51, 1e-3),
+                                          (1.0, 2e-4), (0.1, 1e-4), (2.0, 5e-4)])
+def test_window_start_matches_the_time_grid(duration, dt):
+    """The paper's final window starts where ``metrics.final_window_mean`` starts it on ``case.time()``."""
+    import numpy as np
+
+    from experiments.metrics import PAPER_WINDOW
+
+    case = SimulationCase(CAR, DAMPER, controllers.build("passive", {}, CAR, DAMPER), road(0), duration=duration,
+                          dt=dt)
+    t = case.time()
+    assert batch._window_start(case) == int(np.argmax(t >= t[-1] - PAPER_WINDOW * (1.0 + 1e-9)))
 
 
 @needs_compiler

@@ -43,8 +43,9 @@ from __future__ import annotations
 from collections import OrderedDict
 from collections.abc import Callable, Hashable, Sequence
 import threading
+import weakref
 from concurrent.futures import Future, ThreadPoolExecutor, as_completed
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import casadi as ca
@@ -221,8 +222,8 @@ class MetricStream:
     def metrics(self, acc: np.ndarray, case: SimulationCase, window: int, has: dict[str, bool]) -> dict[str, float]:
         """The metrics dictionary (keys and order of ``ride_metrics``) from the final accumulators."""
         get = {name: acc[piece] for name, piece in self.slices.items()}
-        t = case.time()
-        dt, duration, n_c = case.dt, t[-1] - t[0], self.loop.n_corners
+        n, dt, n_c = case.n_steps, case.dt, self.loop.n_corners
+        duration = n * dt  # t[-1] - t[0] of case.time() (t_k = k * dt), without building it
         trapezoid = dt * get["q_sum"]
         names = ["accel"] + [name for name in ("pitch", "roll") if has[name]] + \
             ["power", "w2", "w4", "tire", "energy"]
@@ -233,12 +234,12 @@ class MetricStream:
                 metrics[f"rms_{name}_accel"] = float(np.sqrt(integral[name] / duration))
         ap_last = float(integral["power"] / duration)  # AP(T): the running mean at the last sample
         metrics["absorbed_power"] = ap_last
-        inside = t.size - window
+        inside = n + 1 - window
         if inside < 2:
             metrics["absorbed_power_paper"] = ap_last
         else:
             window_integral = dt * get["window_sum"][0]
-            metrics["absorbed_power_paper"] = float(window_integral / (t[-1] - t[window]))
+            metrics["absorbed_power_paper"] = float(window_integral / (n * dt - window * dt))
         metrics["wk_rms"] = float(np.sqrt(integral["w2"] / duration))
         metrics["vdv"] = float(integral["w4"] ** 0.25)
         metrics["rms_tire_force_ratio"] = float(np.sqrt(integral["tire"] / duration / n_c))
@@ -360,6 +361,8 @@ class _Group:
     n_s: int
     has: dict[str, bool]
     kernel: Any = None  # lanes.LaneKernel when the period is compiled over lanes of cases
+    #: :func:`_loop_values` of the loops run so far (a loop's values do not change: it is frozen)
+    values: weakref.WeakKeyDictionary = field(default_factory=weakref.WeakKeyDictionary)
 
 
 def _key(case: SimulationCase, loop: LoopModel, mode: Hashable,
@@ -423,15 +426,24 @@ def _chunk(period: ca.Function, jit: bool) -> ca.Function:
 
 
 def _window_start(case: SimulationCase) -> int:
-    """First sample of the paper's final absorbed-power window (as ``metrics.final_window_mean``)."""
-    t = case.time()
-    return int(np.argmax(t >= t[-1] - PAPER_WINDOW * (1.0 + 1e-9)))
+    """First sample of the paper's final absorbed-power window: the first ``k`` with
+    ``t_k >= t_N - window (1 + 1e-9)``, as ``metrics.final_window_mean`` selects it on ``case.time()``
+    (``t_k = k * dt`` in the same floating-point arithmetic; no time array is built)."""
+    n, dt = case.n_steps, case.dt
+    threshold = n * dt - PAPER_WINDOW * (1.0 + 1e-9)
+    k = max(0, int(np.floor(threshold / dt)) - 2)  # below the answer: k dt < threshold
+    while k < n and k * dt < threshold:
+        k += 1
+    return k
 
 
 def _case_parameters(case: SimulationCase, loop: LoopModel, group: _Group, window: int) -> np.ndarray:
     pole = case.damper.discrete_pole(case.dt) if type(case.damper) is SemiActiveDamper else 0.0
     loads = np.asarray(case.plant.static_tire_loads, dtype=float).reshape(-1)
-    return np.concatenate([parameter_vector(case), _loop_values(loop, group.patterns), [pole], 1.0 / loads,
+    values = group.values.get(loop)
+    if values is None:  # ~0.3 ms a loop: once per loop, not per case
+        values = group.values[loop] = _loop_values(loop, group.patterns)
+    return np.concatenate([parameter_vector(case), values, [pole], 1.0 / loads,
                            [float(case.n_steps), float(window)]])
 
 

@@ -4,10 +4,11 @@ CasADi's code generator writes one case's period as scalar C; a batch is
 then that function called case after case, one scalar instruction at a
 time. Here the same SX instruction list (the period of
 :func:`experiments.harness.casadi_engine._build_period`, read through
-``Function.instruction_*``) is written with every work variable a row of
-``LANES`` doubles, one per case, so each instruction becomes one fixed-length
-loop the C compiler turns into SIMD instructions (AVX2: 4 cases per
-instruction). The kernel runs a whole case batch for the whole run in one C
+``Function.instruction_*``) is written with every work variable a SIMD vector
+of cases (GCC/Clang vector extensions, exactly one register wide: AVX2 holds
+4 cases; a wider type would be lowered piecewise, its comparisons even to
+scalar code), so each instruction becomes one SIMD instruction. A lane group
+of ``LANES`` cases is one vector or several interleaved. The kernel runs a whole case batch for the whole run in one C
 call: the state of a lane group stays in L1 cache from the first period to
 the last, the road is read in place from each case's own sample array (cases
 that share a road share the array: common random numbers cost no copy), and
@@ -38,10 +39,12 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-#: C flags. -O3 vectorizes the fixed-length lane loops; -march=native picks the machine's widest SIMD
-#: (the library cache is keyed on the CPU, see :func:`_cpu_identity`); -ffp-contract=off keeps IEEE
-#: rounding (no FMA) so results match the scalar compiled engine; -fno-math-errno lets sqrt vectorize.
-C_FLAGS = ("-shared", "-fPIC", "-O1", "-march=native", "-ffp-contract=off", "-fno-math-errno")
+#: C flags. -O3 schedules the straight-line period best (measured: ~10 % less time than -O1 and a 6-axle
+#: compile ~20 % longer); -march=native picks the machine's SIMD (the library cache is keyed on the CPU,
+#: see :func:`_cpu_identity`); -ffp-contract=off keeps IEEE rounding (no FMA) so results match the scalar
+#: compiled engine to the bit (fused multiply-adds were measured no faster); -fno-math-errno lets sqrt
+#: vectorize.
+C_FLAGS = ("-shared", "-fPIC", "-O3", "-march=native", "-ffp-contract=off", "-fno-math-errno")
 
 # Each operation on vectors of LANES doubles (GCC/Clang vector extensions: one SIMD instruction or two,
 # no loop for the compiler to vectorize, so a period of 30 000 instructions compiles in seconds).
@@ -81,16 +84,35 @@ def _literal(value: float) -> str:
     return float(value).hex()  # exact
 
 
-def lanes_for(work_size: int) -> int:
-    """Cases per lane group: 8 while the work array stays within ~32 KB (L1 cache), else 4."""
-    return 8 if work_size * 8 * 8 <= 32 * 1024 else 4
+def vector_width(cpu: str | None = None) -> int:
+    """Doubles per native SIMD register of this machine's C compiler target: 4 with AVX (x86), else 2.
+
+    The generated code's vector type is exactly one register wide: GCC lowers wider vector-extension
+    types piecewise, and the comparisons of a type two registers wide to scalar compares and inserts
+    (measured: twice the instructions of a quarter-car period).
+    """
+    text = _cpu_identity() if cpu is None else cpu
+    flags = next((line.split(":", 1)[1] for line in text.splitlines()
+                  if ":" in line and line.split(":", 1)[0].strip() == "flags"), "")
+    return 4 if "avx" in flags.split() else 2
 
 
-def generate(period: ca.Function, *, lanes: int, steps_per_sample: int, dt: float, n_corners: int) -> str:
+def lanes_for(work_size: int, width: int | None = None) -> int:
+    """Cases per lane group: one vector (:func:`vector_width`). ``work_size`` (the period's work
+    array) is accepted for a choice that depends on it: interleaving two or three vectors per group
+    (``generate(lanes=k * width)``) was measured no faster on the development machine, whose code
+    is throughput-bound rather than latency-bound."""
+    return vector_width() if width is None else int(width)
+
+
+def generate(period: ca.Function, *, lanes: int, steps_per_sample: int, dt: float, n_corners: int,
+             width: int | None = None) -> str:
     """C source of ``semiactive_lanes``: the period of every case of a lane group, over the whole run.
 
-    ``period`` is ``(s, r, t0, p) -> s_next`` with dense inputs (the batch path's period). The
-    generated function::
+    ``period`` is ``(s, r, t0, p) -> s_next`` with dense inputs (the batch path's period). A lane
+    group is ``lanes = width * unroll`` cases: every instruction is written ``unroll`` times, once
+    per vector of ``width`` cases (independent chains the processor overlaps). The generated
+    function::
 
         void semiactive_lanes(long long n_groups, long long n_periods,
                               const double *s0,   /* (n_groups, n_s, LANES) */
@@ -105,6 +127,10 @@ def generate(period: ca.Function, *, lanes: int, steps_per_sample: int, dt: floa
     case: the road held at its last value, metrics masked by the period itself), then the
     measurement noise of sample ``j`` (the period's road input ends with it; none without noise).
     """
+    width = vector_width() if width is None else int(width)
+    if lanes % width:
+        raise ValueError(f"lanes={lanes} is not a multiple of the vector width {width}")
+    unroll = lanes // width
     if period.n_in() != 4 or period.n_out() != 1:
         raise UnsupportedPeriod("the lane generator expects a period (s, r, t0, p) -> s_next")
     for i in range(4):
@@ -117,54 +143,62 @@ def generate(period: ca.Function, *, lanes: int, steps_per_sample: int, dt: floa
     n_noise = n_r - n_c * (m + 1)  # the road of the period's steps, then the sample's measurement noise
     if n_noise < 0:
         raise UnsupportedPeriod(f"period road input has {n_r} entries, expected at least {n_c * (m + 1)}")
-    inputs = ("s[{1}]", "r[{1}]", "SPLAT(t0)", "p[{1}]")
+    suffixes = [chr(ord("a") + u) for u in range(unroll)]
+    inputs = ("s[{0}]", "r[{0}]", "SPLAT(t0)", "p[{0}]")
+
+    def each(template: str) -> str:  # one statement per vector of the group: {u} its index, {x} its suffix
+        return " ".join(template.format(u=u, x=x) for u, x in enumerate(suffixes))
+
     body = []
     for k in range(period.n_instructions()):
         op = period.instruction_id(k)
         if op == ca.OP_INPUT:
             (arg, nz), (out,) = period.instruction_input(k), period.instruction_output(k)
-            body.append(f"w{out}={inputs[arg].format(arg, nz)};")
+            source = inputs[arg].format(f"{nz * unroll}+{{u}}")
+            body.append(each(f"w{out}{{x}}={source};"))
         elif op == ca.OP_OUTPUT:
             (work,), (_, nz) = period.instruction_input(k), period.instruction_output(k)
-            body.append(f"sn[{nz}]=w{work};")
+            body.append(each(f"sn[{nz * unroll}+{{u}}]=w{work}{{x}};"))
         elif op == ca.OP_CONST:
             (out,) = period.instruction_output(k)
-            body.append(f"w{out}=SPLAT({_literal(period.instruction_constant(k))});")
+            body.append(each(f"w{out}{{x}}=SPLAT({_literal(period.instruction_constant(k))});"))
         elif op in _UNARY:
             (a, *_), (out,) = period.instruction_input(k), period.instruction_output(k)
-            body.append(f"w{out}={_UNARY[op].format(f'w{a}')};")
+            body.append(each(f"w{out}{{x}}=" + _UNARY[op].format(f"w{a}{{x}}") + ";"))
         elif op in _BINARY:
             (a, b), (out,) = period.instruction_input(k), period.instruction_output(k)
-            body.append(f"w{out}={_BINARY[op].format(f'w{a}', f'w{b}')};")
+            body.append(each(f"w{out}{{x}}=" + _BINARY[op].format(f"w{a}{{x}}", f"w{b}{{x}}") + ";"))
         else:
             names = {getattr(ca, name): name for name in dir(ca) if name.startswith("OP_")}
             raise UnsupportedPeriod(f"operation {names.get(op, op)} in the period")
     n_w = max(period.sz_w(), 1)
-    declarations = "\n    ".join("vd " + ", ".join(f"w{i}" for i in range(j, min(j + 16, n_w))) + ";"
-                                  for j in range(0, n_w, 16))
+    variables = [f"w{i}{x}" for i in range(n_w) for x in suffixes]
+    declarations = "\n    ".join("vd " + ", ".join(variables[j:j + 16]) + ";" for j in range(0, len(variables), 16))
     code = "\n    ".join(body)
     return f"""/* generated by experiments.harness.lanes: one controller period over {lanes} lanes of cases */
 #include <math.h>
 #include <string.h>
 #define LANES {lanes}
+#define WIDTH {width}
 #define NS {n_s}
 #define NR {n_r}
 #define NP {n_p}
 #define M {m}
 #define NC {n_c}
 #define NN {n_noise}
-typedef double vd __attribute__((vector_size(LANES * 8)));
-typedef long long vl __attribute__((vector_size(LANES * 8)));
-static const vd ONE = {{{", ".join(["1.0"] * lanes)}}};
-static const vd ZERO = {{{", ".join(["0.0"] * lanes)}}};
-static const vl ABS = {{{", ".join(["0x7fffffffffffffffLL"] * lanes)}}};
+typedef double vd __attribute__((vector_size(WIDTH * 8)));
+typedef long long vl __attribute__((vector_size(WIDTH * 8)));
+static const vd ONE = {{{", ".join(["1.0"] * width)}}};
+static const vd ZERO = {{{", ".join(["0.0"] * width)}}};
+static const vl ABS = {{{", ".join(["0x7fffffffffffffffLL"] * width)}}};
 #define SPLAT(c) (ZERO + (c))
 #define B(mask) ((vd)((vl)ONE & (mask)))
 #define SEL(mask, a, b) ((vd)(((vl)(a) & (mask)) | ((vl)(b) & ~(mask))))
 static inline double sign1(double x) {{ return x < 0 ? -1. : (x > 0 ? 1. : x); }}
-#define EACH(f, a) ({{ vd a_ = (a), r_; for (int i_ = 0; i_ < LANES; ++i_) r_[i_] = f(a_[i_]); r_; }})
+#define LANE(v, q, l) ((v)[(q) * (LANES / WIDTH) + (l) / WIDTH][(l) % WIDTH])
+#define EACH(f, a) ({{ vd a_ = (a), r_; for (int i_ = 0; i_ < WIDTH; ++i_) r_[i_] = f(a_[i_]); r_; }})
 #define EACH2(f, a, b) ({{ vd a_ = (a), b_ = (b), r_; \
-    for (int i_ = 0; i_ < LANES; ++i_) r_[i_] = f(a_[i_], b_[i_]); r_; }})
+    for (int i_ = 0; i_ < WIDTH; ++i_) r_[i_] = f(a_[i_], b_[i_]); r_; }})
 
 static inline void period(const vd *s, vd *sn, const vd *r, double t0, const vd *p) {{
     {declarations}
@@ -178,7 +212,8 @@ void semiactive_lanes(long long n_groups, long long n_periods, const double *s0,
     long long g, j;
     int i, c, l;
     for (g = 0; g < n_groups; ++g) {{
-        vd s[NS], sn[NS], r[NR], p[NP];
+        /* row q of a (rows, LANES) array: vectors [q * LANES / WIDTH + u], u < LANES / WIDTH */
+        vd s[NS * LANES / WIDTH], sn[NS * LANES / WIDTH], r[NR * LANES / WIDTH], p[NP * LANES / WIDTH];
         const double *const *road = roads + g * LANES;
         const long long *end = last + g * LANES;
         const double *const *noise = NN > 0 ? noises + g * LANES : 0;
@@ -189,12 +224,12 @@ void semiactive_lanes(long long n_groups, long long n_periods, const double *s0,
                 for (l = 0; l < LANES; ++l) {{
                     long long row = j * M + i;
                     const double *at = road[l] + (row < end[l] ? row : end[l]) * NC;
-                    for (c = 0; c < NC; ++c) r[i * NC + c][l] = at[c];
+                    for (c = 0; c < NC; ++c) LANE(r, i * NC + c, l) = at[c];
                 }}
             }}
             for (l = 0; l < LANES && NN > 0; ++l) {{  /* the sample's noise (held at the last sample) */
                 long long sample = j < end[l] / M ? j : end[l] / M;
-                for (c = 0; c < NN; ++c) r[NC * (M + 1) + c][l] = noise[l][sample * NN + c];
+                for (c = 0; c < NN; ++c) LANE(r, NC * (M + 1) + c, l) = noise[l][sample * NN + c];
             }}
             period(s, sn, r, (double)(j * M) * dt, p);
             memcpy(s, sn, sizeof s);
@@ -207,7 +242,7 @@ void semiactive_lanes(long long n_groups, long long n_periods, const double *s0,
 
 def _cpu_identity() -> str:
     """What -march=native depends on: the machine type and the CPU's model and flags."""
-    text = platform.machine()
+    text = platform.machine() + "\n"
     try:
         with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as handle:
             for line in handle:
