@@ -23,15 +23,18 @@ Roads here: :class:`CosineBump` (and :meth:`CosineBump.pothole`),
 :func:`paper_figure9_road`, documented *stand-ins* for the paper's drawn
 roads (the paper gives no numbers, so its tables cannot be matched exactly).
 
-Cost: the ISO 8608 sum of sinusoids on a uniform time grid takes a few ms
-for 5 s at 10 kHz with ~300 sinusoids (angle addition + one matrix product);
-the cost grows with ``n_samples x n_sinusoids`` (the default number of
-sinusoids grows with the road length; pass ``n_sinusoids`` to bound it).
+Cost: the ISO 8608 sum of sinusoids on a uniform time grid is a chirp
+z-transform (three FFTs of ~``n_samples + n_sinusoids`` points, from 128
+sinusoids on; the cost hardly grows with the number of sinusoids, which
+grows with the road length) or, for fewer sinusoids, angle addition and one
+matrix product (cost ``n_samples x n_sinusoids``). Wheels delayed on one
+time grid share the chirp.
 """
 
 from __future__ import annotations
 
 import csv
+import functools
 import math
 import os
 import tempfile
@@ -60,6 +63,10 @@ ISO8608_N0 = 0.1
 
 # Bound on the number of float64/complex entries held at once when summing sinusoids.
 _CHUNK_ENTRIES = 1 << 20
+#: From this many sinusoids the chirp z-transform (:func:`_sum_chirp`) is faster than angle addition.
+_CHIRP_MIN_SINUSOIDS = 128
+#: Largest grid (plus sinusoids) summed by the chirp z-transform (~100 s at 10 kHz); longer: angle addition.
+_CHIRP_MAX_SAMPLES = 1 << 20
 
 
 def _require_track(track: str) -> str:
@@ -319,7 +326,8 @@ def _psd_integral(a: np.ndarray, b: np.ndarray, gd_n0: float, waviness: float) -
     return gd_n0 * ISO8608_N0 ** waviness * (b ** p - a ** p) / p
 
 
-def _sum_of_sinusoids(distance: np.ndarray, frequencies: np.ndarray, amplitudes: np.ndarray) -> np.ndarray:
+def _sum_of_sinusoids(distance: np.ndarray, frequencies: np.ndarray, amplitudes: np.ndarray,
+                      shared_steps: list[float] | None = None) -> np.ndarray:
     """``Re sum_k amplitudes_k exp(i 2 pi frequencies_k s)`` for every ``s`` (any shape).
 
     Uniformly spaced samples (every time grid the harness uses) are summed
@@ -332,13 +340,25 @@ def _sum_of_sinusoids(distance: np.ndarray, frequencies: np.ndarray, amplitudes:
     s = np.asarray(distance, dtype=float)
     if s.ndim == 2:
         out = np.empty(s.shape)
+        steps: list[float] = []  # the chirp steps used so far (columns of one time grid share them)
         for j in range(s.shape[1]):
-            out[:, j] = _sum_of_sinusoids(s[:, j], frequencies, amplitudes)
+            out[:, j] = _sum_of_sinusoids(s[:, j], frequencies, amplitudes, steps)
         return out
     flat = s.reshape(-1)
     omega = 2.0 * np.pi * frequencies
     if _is_uniform(flat):
-        result = _sum_uniform(flat, omega, amplitudes)
+        if _chirp_applies(flat, frequencies):
+            step = float((flat[-1] - flat[0]) / (flat.size - 1))
+            # wheels delayed on one time grid have steps equal to a few ulps: one chirp for all (the
+            # sample positions move by < 1e-13 m on 1e5 samples)
+            shared = next((value for value in shared_steps if abs(value - step) <= 4e-16 * abs(step)), None) \
+                if shared_steps is not None else None
+            if shared is None and shared_steps is not None:
+                shared_steps.append(step)
+            result = _sum_chirp(float(flat[0]), step, flat.size, frequencies, amplitudes,
+                                chirp_step=step if shared is None else shared)
+        else:
+            result = _sum_uniform(flat, omega, amplitudes)
     else:
         result = _sum_direct(flat, omega, amplitudes)
     return result.reshape(s.shape)
@@ -352,6 +372,19 @@ def _is_uniform(s: np.ndarray) -> bool:
     grid = s[0] + step * np.arange(s.size)
     scale = max(abs(s[0]), abs(s[-1]), 1.0)
     return bool(np.max(np.abs(s - grid)) <= 1e-12 * scale)
+
+
+def _chirp_applies(s: np.ndarray, frequencies: np.ndarray) -> bool:
+    """True if :func:`_sum_chirp` should sum on the uniform grid ``s``: enough sinusoids for it to be
+    the faster method, a grid of at most :data:`_CHIRP_MAX_SAMPLES` (its memory is ~``s.size``
+    complex entries a few times over), and frequencies uniform enough that taking them as
+    ``f_0 + k df`` moves no phase by more than 1e-12 turns (ISO 8608 bins are, to rounding)."""
+    count = frequencies.size
+    if count < _CHIRP_MIN_SINUSOIDS or s.size + count > _CHIRP_MAX_SAMPLES:
+        return False
+    df = (frequencies[-1] - frequencies[0]) / (count - 1)
+    deviation = np.max(np.abs(frequencies - (frequencies[0] + df * np.arange(count))))
+    return bool(deviation * max(abs(s[0]), abs(s[-1])) <= 1e-12)
 
 
 def _sum_direct(s: np.ndarray, omega: np.ndarray, amplitudes: np.ndarray) -> np.ndarray:
@@ -387,6 +420,77 @@ def _sum_uniform(s: np.ndarray, omega: np.ndarray, amplitudes: np.ndarray) -> np
             values = inside_re @ weights.real - inside_im @ weights.imag  # (block, blocks): sample (b0 + b) * block + j is [j, b]
             out[b0 * block:b0 * block + values.size] += values.ravel(order="F")
     return out[:n]
+
+
+def _turns(x: np.ndarray) -> np.ndarray:
+    """``x - floor(x)``: a phase in turns reduced to [0, 1) (exact), so that exp sees a small argument."""
+    return x - np.floor(x)
+
+
+def _half_theta_squared_turns(theta: float, m: np.ndarray) -> np.ndarray:
+    """``frac(theta m^2 / 2)`` for integers ``0 <= m < 2^26`` to ~1e-16 turns.
+
+    ``theta m^2 / 2`` reaches ~1e4 turns on a 5 s, 10 kHz grid, where one rounding of the product
+    would cost ~1e-12 turns. Split ``alpha = theta / 2`` into a 20-bit head (times ``m^2``, < 2^52:
+    exact, then reduced exactly) and the tail (small: its product's rounding is negligible).
+    """
+    alpha = 0.5 * theta
+    if alpha == 0.0:
+        return np.zeros(m.shape)
+    exponent = 20 - math.frexp(alpha)[1]
+    head = math.ldexp(round(math.ldexp(alpha, exponent)), -exponent)
+    squares = m.astype(float) ** 2  # exact
+    return _turns(head * squares) + (alpha - head) * squares
+
+
+@functools.lru_cache(maxsize=2)
+def _chirp(theta: float, n: int, n_sinusoids: int) -> tuple[np.ndarray, np.ndarray]:
+    """Bluestein's chirp ``c_m = exp(i pi theta m^2)`` (m < max(n, K)) and the FFT of the convolution
+    kernel ``conj(c_|m|)``, m = -(K - 1) ... n - 1, zero-padded to a fast FFT length (shared by the
+    columns and roads of one grid and frequency spacing)."""
+    from scipy import fft
+
+    size = fft.next_fast_len(n + n_sinusoids - 1)
+    chirp = np.exp(2j * np.pi * _half_theta_squared_turns(theta, np.arange(max(n, n_sinusoids))))
+    kernel = np.zeros(size, dtype=complex)
+    kernel[:n] = np.conj(chirp[:n])
+    if n_sinusoids > 1:
+        kernel[size - n_sinusoids + 1:] = np.conj(chirp[1:n_sinusoids][::-1])
+    spectrum = fft.fft(kernel)
+    for value in (chirp, spectrum):
+        value.setflags(write=False)
+    return chirp, spectrum
+
+
+def _sum_chirp(s0: float, step: float, n: int, frequencies: np.ndarray, amplitudes: np.ndarray, *,
+               chirp_step: float | None = None) -> np.ndarray:
+    """``Re sum_k a_k exp(i 2 pi f_k s_j)`` on ``s_j = s0 + j step`` (j < n) for uniformly spaced
+    ``f_k = f_0 + k df``, by the chirp z-transform (Bluestein's algorithm).
+
+    With ``theta = df step``, ``sum_k b_k exp(i 2 pi theta j k)``, ``b_k = a_k exp(i 2 pi k df s0)``, is
+    a convolution (``jk = (j^2 + k^2 - (j - k)^2) / 2``) evaluated by three FFTs of ~``n + K`` points
+    instead of ``n K`` products: the cost no longer grows with the number of sinusoids. Phases are
+    reduced to turns before ``exp`` (:func:`_half_theta_squared_turns`); the result matches direct
+    summation to ~1e-13 of the road's RMS (tests/test_roads.py). ``chirp_step`` (default ``step``)
+    is the step the three chirps use: a step equal to ``step`` but for rounding lets grids of one
+    spacing share :func:`_chirp` (the chirps' phases cancel but for ``2 pi df chirp_step j k``).
+    """
+    from scipy import fft
+
+    count = frequencies.size
+    f0 = float(frequencies[0])
+    df = float(frequencies[-1] - frequencies[0]) / (count - 1)
+    chirp, spectrum = _chirp(df * (step if chirp_step is None else chirp_step), n, count)
+    k = np.arange(count)
+    weights = np.zeros(spectrum.size, dtype=complex)
+    weights[:count] = amplitudes * np.exp(2j * np.pi * _turns((df * s0) * k)) * chirp[:count]
+    convolution = fft.ifft(fft.fft(weights) * spectrum)[:n]
+    # exp(i 2 pi f0 s_j) by angle addition over blocks of the grid (j = block q + r): sqrt(n) exponentials
+    block = max(1, math.isqrt(n))
+    rows = -(-n // block)
+    carrier = np.outer(np.exp(2j * np.pi * _turns(f0 * (s0 + step * block * np.arange(rows)))),
+                       np.exp(2j * np.pi * (f0 * step) * np.arange(block))).reshape(-1)[:n]
+    return (carrier * chirp[:n] * convolution).real
 
 
 def _raised_cosine_window(s: np.ndarray, length: float, fade: float) -> np.ndarray:

@@ -192,6 +192,52 @@ def test_uniform_grid_sum_agrees_with_direct_sum():
                                rtol=0, atol=1e-13)
 
 
+@pytest.mark.parametrize("length, speed, delay", [(130.0, 25.0, 0.0), (130.0, 8.0, 0.37), (500.0, 20.0, 1.3)])
+def test_chirp_z_sum_agrees_with_angle_addition_and_direct_sum(length, speed, delay):
+    """Chirp z-transform (from 128 sinusoids) against the two other summations of the same sinusoids: the
+    block angle addition on the same grid and one cosine per sinusoid and sample (every 61st sample)."""
+    from plants import roads
+
+    road = ISO8608Road("C", length=length, speed=speed, seed=5, right_track="independent")
+    assert road.frequencies.size >= roads._CHIRP_MIN_SINUSOIDS
+    s = speed * (np.arange(50_001) * 1e-4 - delay)  # a delayed wheel starts at negative distance
+    omega = 2.0 * np.pi * road.frequencies
+    assert roads._chirp_applies(s, road.frequencies)
+    chirp = roads._sum_of_sinusoids(s, road.frequencies, road._right)
+    tolerance = 1e-12 * road.rms
+    np.testing.assert_allclose(chirp, roads._sum_uniform(s, omega, road._right), rtol=0, atol=tolerance)
+    check = np.arange(0, s.size, 61)
+    np.testing.assert_allclose(chirp[check], _sum_direct(s[check], omega, road._right), rtol=0, atol=tolerance)
+
+
+def test_six_axle_wheels_share_one_chirp_and_match_angle_addition(monkeypatch):
+    """The twelve delayed wheels of the 6-axle vehicle (two tracks) share a chirp (their grid steps differ
+    by rounding only) and see what the angle-addition path gives them."""
+    from plants import roads
+
+    vehicle = MultiAxleVehicle.paper_six_axle()
+    road = ISO8608Road("C", length=130.0, speed=15.0, seed=2, right_track="independent")
+    t = np.arange(50_001) * 1e-4
+    roads._chirp.cache_clear()
+    fast = road.wheel_displacements(vehicle, t)
+    assert roads._chirp.cache_info().misses == 1
+    monkeypatch.setattr(roads, "_CHIRP_MIN_SINUSOIDS", 10 ** 9)  # angle addition for every column
+    np.testing.assert_allclose(fast, road.wheel_displacements(vehicle, t), rtol=0, atol=1e-12 * road.rms)
+
+
+def test_chirp_z_sum_only_for_uniform_frequencies_and_bounded_grids():
+    from plants import roads
+
+    s = np.arange(50_001) * 1e-3
+    uniform = np.linspace(0.01, 2.8, 300)
+    assert roads._chirp_applies(s, uniform)
+    assert not roads._chirp_applies(s, uniform[:100])  # too few sinusoids: angle addition is faster
+    bent = uniform.copy()
+    bent[150] += 1e-9
+    assert not roads._chirp_applies(s, bent)  # a phase error of 5e-8 turns at s = 50 m if taken as uniform
+    assert not roads._chirp_applies(np.arange(roads._CHIRP_MAX_SAMPLES) * 1e-3, uniform)
+
+
 def test_welch_psd_matches_iso8608_over_the_band():
     """Welch PSD of the generated road, converted to a spatial PSD, against G_d(n).
 
