@@ -60,18 +60,41 @@ def test_hinf_model_following_and_a_lagged_damper():
 
 def test_vehicle_variants_share_one_compiled_function():
     """Sprung mass, tyre stiffness and damper bandwidth vary; the law (built for the nominal car and an
-    ideal damper) and the compiled function do not."""
+    ideal damper) and the compiled function do not. An ideal damper has a function of its own (in which
+    the coefficient of a held command repeats over the period, so the switch metrics skip those steps)."""
     controller = controllers.build("add", {}, CAR, DAMPER)
     variants = [(dataclasses.replace(CAR, sprung_mass=2250.0 * f, tire_stiffness=5e5 / f),
                  SemiActiveDamper.paper(bandwidth_hz=bandwidth))
-                for f, bandwidth in ((0.9, None), (1.1, 15.0), (1.25, 40.0))]
+                for f, bandwidth in ((0.9, 25.0), (1.1, 15.0), (1.25, 40.0), (1.0, None), (1.2, None))]
     cases = [SimulationCase(plant, damper, controller, road(i), duration=0.6)
              for i, (plant, damper) in enumerate(variants)]
     batch._FUNCTIONS.clear()
     metrics = simulate_metrics(cases, jit=False)
-    assert len(batch._FUNCTIONS) == 1
+    assert len(batch._FUNCTIONS) == 2
     assert_same(metrics, cases)
     assert metrics[0]["rms_accel"] != metrics[1]["rms_accel"]
+    assert metrics[3]["switches_per_s"] > 0 and metrics[3]["damping_total_variation"] > 0
+
+
+@pytest.mark.parametrize("bandwidth, law, expected", [(None, "add", [False] + [True] * 9),
+                                                     (20.0, "add", [False] * 10),
+                                                     (None, "skyhook_continuous", [False] + [True] * 9)])
+def test_switch_metrics_skip_steps_whose_coefficient_repeats(monkeypatch, bandwidth, law, expected):
+    """Over a controller period of 10 steps, an ideal damper holds the clipped command: steps 1-9 repeat
+    step 0's coefficient (the same expression), a lagged one moves it every step. The exactness of the
+    skip is held against count_switches by the other tests (assert_same on ideal dampers)."""
+    damper = SemiActiveDamper.paper(bandwidth_hz=bandwidth)
+    case = SimulationCase(CAR, damper, controllers.build(law, {}, CAR, damper), road(0), duration=0.1,
+                          controller_dt=1e-3)
+    flags = []
+    original = batch.MetricStream.step
+    monkeypatch.setattr(batch.MetricStream, "step",
+                        lambda self, *args, repeated=False: flags.append(repeated) or original(self, *args,
+                                                                                              repeated=repeated))
+    batch._FUNCTIONS.clear()
+    simulate_metrics(case, jit=False)
+    batch._FUNCTIONS.clear()
+    assert flags == expected
 
 
 def test_threads_give_the_same_numbers_and_the_order_is_kept():

@@ -147,9 +147,16 @@ class MetricStream:
         loop = self.loop
         return ca.mtimes(loop.C[rows, :], x) + ca.mtimes(loop.D_r[rows, :], road) + ca.mtimes(loop.D_u[rows, :], force)
 
-    def step(self, acc: Any, k: Any, x: Any, c: Any, added: Any, road: Any, previous: Any) -> Any:
+    def step(self, acc: Any, k: Any, x: Any, c: Any, added: Any, road: Any, previous: Any, *,
+             repeated: bool = False) -> Any:
         """Accumulators after sample ``k`` (state ``x``, coefficient ``c`` over the step, added force,
         road at ``t_k``, coefficient of the step before).
+
+        ``repeated``: ``c`` is known to equal ``previous`` (the same expression): then the switch
+        gate and the total variation are left as they are, which is what their updates would give
+        (the gate has already seen ``c``: its extremes contain it, and it cannot switch on a value
+        it did not switch on; the variation would add ``|c - previous| = 0``). A third of the
+        metric instructions of such a step are saved.
 
         Masks are arithmetic (0/1 weights), not ``if_else``: every instruction here runs
         ``n_steps`` times per case, and the metrics would otherwise cost more than the loop.
@@ -184,6 +191,8 @@ class MetricStream:
         new["integral"], new["p_prev"] = integral, power
         new["window_sum"] = get["window_sum"] + window_weight * running
         new["max_travel"] = ca.fmax(get["max_travel"], valid * ca.mmax(ca.fabs(travel)))
+        if repeated:
+            return ca.vertcat(*(new[name] for name in self.slices))
         new["variation"] = get["variation"] + valid * (1.0 - first) * ca.sum1(ca.fabs(c - previous))
         # the hysteresis gate of count_switches, per corner; low/high start at +-inf (initial_accumulators)
         # and only matter while the direction is 0; past the end only the (masked) count matters
@@ -330,8 +339,9 @@ class _SymbolicLag:
 
 
 def _damper_key(damper: Any) -> Hashable:
-    if type(damper) is SemiActiveDamper:
-        return ("semi-active", float(damper.c_min), float(damper.c_max))
+    if type(damper) is SemiActiveDamper:  # lagged dampers share a graph (the pole is an input); ideal ones
+        # have their own, in which a held command gives the same coefficient at every step of a period
+        return ("semi-active", float(damper.c_min), float(damper.c_max), damper.bandwidth_hz is None)
     return _identity(damper)
 
 
@@ -388,7 +398,8 @@ def _group(case: SimulationCase, loop: LoopModel, key: Hashable, patterns: dict[
     pole = ca.SX.sym("pole")
     per_case = {"inverse_load": ca.SX.sym("inverse_load", n_c), "last": ca.SX.sym("last"),
                 "window": ca.SX.sym("window")}
-    damper = _SymbolicLag(case.damper, pole) if type(case.damper) is SemiActiveDamper else case.damper
+    lagged = type(case.damper) is SemiActiveDamper and case.damper.bandwidth_hz is not None
+    damper = _SymbolicLag(case.damper, pole) if lagged else case.damper  # ideal: pole 0, an unused input
     threshold = SWITCH_THRESHOLD_FRACTION * (float(case.damper.c_max) - float(case.damper.c_min)) \
         if np.isfinite(float(case.damper.c_max) - float(case.damper.c_min)) else 0.0
     rows = _rows(case, loop)

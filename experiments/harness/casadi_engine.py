@@ -183,7 +183,11 @@ def _build_period(case: SimulationCase, loop: LoopModel, kind: Any = ca.SX, *, d
         else:
             records += [x, c]  # target, demand and added force are recomputed from the command afterwards
         if stream is not None:
-            accumulators = stream.step(accumulators, k0 + i, x, c, step.added_force, road[i], previous)
+            # c the same expression as over the step before (a held command through an ideal damper):
+            # the metrics that only see c changing (switch gate, total variation) need no update
+            repeated = i > 0 and _same_expression(c, previous)
+            accumulators = stream.step(accumulators, k0 + i, x, c, step.added_force, road[i], previous,
+                                       repeated=repeated)
         r_mid = 0.5 * (road[i] + road[i + 1])
         k1x, k1c = derivative(CASADI, loop, x, xc, road[i], c, added, commanded)
         k2x, k2c = derivative(CASADI, loop, x + 0.5 * dt * k1x, xc + 0.5 * dt * k1c, r_mid, c, added, commanded)
@@ -201,6 +205,13 @@ def _build_period(case: SimulationCase, loop: LoopModel, kind: Any = ca.SX, *, d
     # cse: merge repeated subexpressions (6-axle period: 19 925 -> 17 460 instructions)
     return ca.Function("period", [s, roads, t0, p], [s_next, record, command], ["s", "r", "t0", "p"],
                        ["s_next", "rec", "command"], {"cse": True})
+
+
+def _same_expression(a: Any, b: Any) -> bool:
+    """True if the SX vectors ``a`` and ``b`` are the same expression of the same symbols (structurally,
+    to a depth that covers a clipped command), hence the same value."""
+    return isinstance(a, ca.SX) and isinstance(b, ca.SX) and a.shape == b.shape \
+        and all(ca.is_equal(a[j], b[j], 16) for j in range(a.numel()))
 
 
 def _compiled(case: SimulationCase, loop: LoopModel, jit: bool) -> ca.Function:
