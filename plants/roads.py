@@ -24,7 +24,7 @@ Roads here: :class:`CosineBump` (and :meth:`CosineBump.pothole`),
 roads (the paper gives no numbers, so its tables cannot be matched exactly).
 
 Cost: the ISO 8608 sum of sinusoids on a uniform time grid is a chirp
-z-transform (three FFTs of ~``n_samples + n_sinusoids`` points, from 128
+z-transform (three FFTs of ~``n_samples + n_sinusoids`` points, from 160
 sinusoids on; the cost hardly grows with the number of sinusoids, which
 grows with the road length) or, for fewer sinusoids, angle addition and one
 matrix product (cost ``n_samples x n_sinusoids``). Wheels delayed on one
@@ -63,8 +63,10 @@ ISO8608_N0 = 0.1
 
 # Bound on the number of float64/complex entries held at once when summing sinusoids.
 _CHUNK_ENTRIES = 1 << 20
-#: From this many sinusoids the chirp z-transform (:func:`_sum_chirp`) is faster than angle addition.
-_CHIRP_MIN_SINUSOIDS = 128
+#: From this many sinusoids the chirp z-transform (:func:`_sum_chirp`) is faster than angle addition
+#: (measured on 5 s at 10 kHz: ~7.5 ms with its chirp computed, ~4 ms for a further wheel sharing it;
+#: angle addition ~0.04 ms a sinusoid).
+_CHIRP_MIN_SINUSOIDS = 160
 #: Largest grid (plus sinusoids) summed by the chirp z-transform (~100 s at 10 kHz); longer: angle addition.
 _CHIRP_MAX_SAMPLES = 1 << 20
 

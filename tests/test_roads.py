@@ -194,7 +194,7 @@ def test_uniform_grid_sum_agrees_with_direct_sum():
 
 @pytest.mark.parametrize("length, speed, delay", [(130.0, 25.0, 0.0), (130.0, 8.0, 0.37), (500.0, 20.0, 1.3)])
 def test_chirp_z_sum_agrees_with_angle_addition_and_direct_sum(length, speed, delay):
-    """Chirp z-transform (from 128 sinusoids) against the two other summations of the same sinusoids: the
+    """Chirp z-transform (from 160 sinusoids) against the two other summations of the same sinusoids: the
     block angle addition on the same grid and one cosine per sinusoid and sample (every 61st sample)."""
     from plants import roads
 
@@ -231,7 +231,7 @@ def test_chirp_z_sum_only_for_uniform_frequencies_and_bounded_grids():
     s = np.arange(50_001) * 1e-3
     uniform = np.linspace(0.01, 2.8, 300)
     assert roads._chirp_applies(s, uniform)
-    assert not roads._chirp_applies(s, uniform[:100])  # too few sinusoids: angle addition is faster
+    assert not roads._chirp_applies(s, uniform[:roads._CHIRP_MIN_SINUSOIDS - 1])  # too few sinusoids: angle addition is faster
     bent = uniform.copy()
     bent[150] += 1e-9
     assert not roads._chirp_applies(s, bent)  # a phase error of 5e-8 turns at s = 50 m if taken as uniform
