@@ -5,7 +5,10 @@ travel limited to the passive car's):
 
 * quarter car on the Figure 5 stand-in, target <= 60 s;
 * ``--full``: the 6-axle vehicle on the Figure 9 stand-in (12 corners x
-  5000 samples), target <= 10 min.
+  5000 samples), target <= 10 min; its solve runs under
+  :data:`experiments.bound.semiactive.VEHICLE_IPOPT`'s iteration budget, and
+  the status line says whether IPOPT converged or stopped at the budget (then
+  the value is achievable, not a local optimum).
 
 Timed: the warm-start simulations (PDD, SH-ADD, passive), building and
 compiling the NLP, IPOPT, and the replay through the harness; printed with
