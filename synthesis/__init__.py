@@ -1,7 +1,8 @@
 """H-infinity synthesis: weights, generalized plants, LMI solvers, certificates, export."""
 
 from synthesis.checks import (CertificationError, InfeasibleError, NumericalError, PlantError,
-                              SolverTimeLimitError, SynthesisError, SynthesisWarning)
+                              SolverTimeLimitError, SynthesisError, SynthesisWarning,
+                              UnstableControllerError)
 from synthesis.certificate import Certificate, certify
 from synthesis.hinfsyn import HinfResult, hinfsyn
 from synthesis.lmi import PoleRegion, solve_lmi

@@ -21,6 +21,7 @@ optimal controller tends to be fast and large, which the back-off step of
 
 from __future__ import annotations
 
+import contextvars
 import warnings
 from dataclasses import dataclass
 from numbers import Integral
@@ -42,6 +43,10 @@ __all__ = [
     "check_stabilizable_detectable",
     "check_imaginary_axis_zeros",
     "regularity",
+    "UnstableControllerError",
+    "DESIGN_LABEL",
+    "unstable_poles",
+    "warn_unstable_controller",
 ]
 
 
@@ -80,8 +85,44 @@ class CertificationError(SynthesisError):
         self.certificate = certificate
 
 
+class UnstableControllerError(SynthesisError):
+    """``stable_controller=True`` and no stable controller was found (what was tried is
+    in the message)."""
+
+
 class SynthesisWarning(UserWarning):
     """A condition that does not stop the LMI method but deserves attention."""
+
+
+#: What the unstable-controller warning calls the problem being solved: set by
+#: `synthesis.design.synthesize` to the design's name and file for the duration of its solve.
+DESIGN_LABEL: contextvars.ContextVar[str] = contextvars.ContextVar("design_label", default="")
+
+
+def unstable_poles(K) -> int:
+    """Number of poles of the controller K (a StateSpace) with a positive real part."""
+    A = np.asarray(K.A, dtype=float)
+    if A.size == 0:
+        return 0
+    return int(np.sum(np.linalg.eigvals(A).real > 0))
+
+
+def warn_unstable_controller(K, function: str, stacklevel: int = 3) -> None:
+    """SynthesisWarning if K is unstable: certified in lft(P, K), but around a saturating
+    or switched actuator (a semi-active damper clips the force) an unstable K is not safe."""
+    count = unstable_poles(K)
+    if not count:
+        return
+    label = DESIGN_LABEL.get()
+    where = f"{label}: " if label else ""
+    top = float(np.linalg.eigvals(np.asarray(K.A, dtype=float)).real.max())
+    warnings.warn(
+        f"{where}{function}: the controller K has {count} unstable pole(s) (largest real part "
+        f"{top:.4g} 1/s). It is certified in the linear loop lft(P, K), but around a saturating "
+        f"actuator (a semi-active damper clips the force) an unstable K is not safe. Remedy: "
+        f"stable_controller=True (in a weights file: solver: {{stable_controller: true}}), which "
+        f"re-solves with the other controller feedthrough and at raised levels until K is "
+        f"stable, or feedthrough='free'", SynthesisWarning, stacklevel=stacklevel)
 
 
 @dataclass(frozen=True)

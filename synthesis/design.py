@@ -969,6 +969,10 @@ def synthesize(spec_or_path: DesignSpec | str | Path, **hinfsyn_options: Any) ->
         except DesignFileError as error:
             source = "" if isinstance(spec_or_path, DesignSpec) else str(spec_or_path)
             raise DesignFileError(error.field, error.message, source) from None
+    from synthesis.checks import DESIGN_LABEL
+
+    label = DESIGN_LABEL.set(f"design {spec.name!r}"
+                             + ("" if isinstance(spec_or_path, DesignSpec) else f" ({spec_or_path})"))
     try:
         result = solve(generalized.P, generalized.nmeas, generalized.ncon, **options, **extra)
     except ValueError as error:
@@ -978,6 +982,8 @@ def synthesize(spec_or_path: DesignSpec | str | Path, **hinfsyn_options: Any) ->
             raise
         source = "" if isinstance(spec_or_path, DesignSpec) else str(spec_or_path)
         raise DesignFileError(f"solver.{key}", str(error), source) from None
+    finally:
+        DESIGN_LABEL.reset(label)
     details = None
     if spec.structure == "mirror":
         details, result = result, result.result  # MirrorDesign -> its HinfResult (certified on the full P)

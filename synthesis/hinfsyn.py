@@ -28,6 +28,8 @@ from .checks import (
     check_imaginary_axis_zeros,
     check_stabilizable_detectable,
     partition_plant,
+    unstable_poles,
+    warn_unstable_controller,
 )
 from .lmi import Conditioning, PoleRegion, apply_scaling, compute_scaling, solve_lmi
 from .riccati import riccati_synthesis
@@ -108,6 +110,13 @@ class HinfResult:
     conditioning: Conditioning | None
     options: types.MappingProxyType
 
+    @property
+    def unstable_controller_poles(self) -> int:
+        """Number of poles of K in the open right half plane. Certified or not, an
+        unstable K is unsafe around a saturating actuator (hinfsyn warns; see its
+        ``stable_controller`` option)."""
+        return unstable_poles(self.K)
+
     def summary(self) -> str:
         """A few lines with the numbers a user checks first."""
         opt = "n/a" if self.gamma_opt is None else f"{self.gamma_opt:.6g}"
@@ -120,6 +129,7 @@ class HinfResult:
             f"fastest pole {self.certificate.fastest_pole:.4g} rad/s",
             f"  time: {self.wall_time:.3g} s total, {self.solve_time:.3g} s in the solver, "
             f"{self.compile_time:.3g} s building",
+            f"  controller: {self.unstable_controller_poles} unstable pole(s)",
         ]
         if self.conditioning is not None:
             c = self.conditioning
@@ -150,7 +160,8 @@ def _named(P, K, nmeas, ncon):
 @single_blas_thread
 def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_region=None,
             time_limit=None, solver_options=None, tol=1e-3, formulation="auto",
-            cap_factor=1.0, scale=True, rank_tol=1e-8, min_gamma="auto", feedthrough="auto"):
+            cap_factor=1.0, scale=True, rank_tol=1e-8, min_gamma="auto", feedthrough="auto",
+            stable_controller=False):
     """H-infinity synthesis of a full-order controller, with a certificate.
 
     Parameters
@@ -207,6 +218,15 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
         loss in gamma, a smaller LMI); "free" keeps it a variable. The two
         give different controllers at the same gamma, and the semi-active loop
         tells them apart (a direct-scheme design measuring v_s wants "free").
+        With "auto", a strictly proper K that comes out unstable is re-solved
+        once with Dk free at the same level (`synthesis.lmi.solve_lmi`).
+    stable_controller : bool
+        Require a stable K (for a loop around a saturating or switched
+        actuator): further re-solves with the other feedthrough and at raised
+        levels (`synthesis.lmi.solve_lmi`); `UnstableControllerError` if none
+        is stable. Without it an unstable K is returned with a
+        `SynthesisWarning`; `HinfResult.unstable_controller_poles` counts
+        its unstable poles.
 
     Returns
     -------
@@ -221,6 +241,8 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
         Solver failures, with what was tried.
     CertificationError
         The controller failed the certificate (the certificate is attached).
+    UnstableControllerError
+        ``stable_controller=True`` and no stable controller was found.
 
     Notes
     -----
@@ -249,16 +271,18 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
                    solver_options=None if solver_options is None else
                    types.MappingProxyType(dict(solver_options)),
                    tol=tol, formulation=formulation, cap_factor=cap_factor, scale=scale,
-                   rank_tol=rank_tol, min_gamma=min_gamma, feedthrough=feedthrough)
+                   rank_tol=rank_tol, min_gamma=min_gamma, feedthrough=feedthrough,
+                   stable_controller=stable_controller)
     data = partition_plant(P, nmeas, ncon)
     if method == "riccati":
         given = dict(gamma=gamma, backoff=backoff, pole_region=pole_region,
                      time_limit=time_limit, solver_options=solver_options,
                      formulation=formulation, cap_factor=cap_factor, scale=scale,
-                     min_gamma=min_gamma, feedthrough=feedthrough)
+                     min_gamma=min_gamma, feedthrough=feedthrough,
+                     stable_controller=stable_controller)
         lmi_only = dict(gamma=None, backoff=0.01, pole_region=None, time_limit=None,
                         solver_options=None, formulation="auto", cap_factor=1.0, scale=True,
-                        min_gamma="auto", feedthrough="auto")
+                        min_gamma="auto", feedthrough="auto", stable_controller=False)
         for name, default in lmi_only.items():
             if given[name] != default:
                 raise ValueError(f"option {name}={given[name]!r} does not apply to "
@@ -280,7 +304,8 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
                            pole_region=pole_region, cap_factor=cap_factor,
                            formulation=formulation, scale=scale,
                            solver_options=solver_options, time_limit=time_limit,
-                           min_gamma=min_gamma, feedthrough=feedthrough)
+                           min_gamma=min_gamma, feedthrough=feedthrough,
+                           stable_controller=stable_controller)
         # status of the solve K was reconstructed from (solve_lmi warned if inaccurate)
         inaccurate = design.solution.stats.status != "optimal"
         K = design.K
@@ -315,6 +340,7 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
         if bad:
             raise CertificationError(
                 f"hinfsyn: closed-loop poles outside pole_region: {'; '.join(bad)}", cert)
+    warn_unstable_controller(K, f"hinfsyn(method={method!r})")
     return HinfResult(
         K=K, gamma=float(level), gamma_opt=gamma_opt, closed_loop=CL,
         certified_norm=cert.norm, certificate=cert, status=status, method=method,

@@ -100,7 +100,9 @@ from .checks import (
     PlantPartition,
     SolverTimeLimitError,
     SynthesisWarning,
+    UnstableControllerError,
     partition_plant,
+    unstable_poles,
 )
 
 __all__ = [
@@ -340,6 +342,11 @@ class LmiDesign:
     gamma_opt_method : {"lmi", "riccati"} or None
         How ``gamma_opt`` was found (see `solve_lmi`'s ``min_gamma``); None
         with a target gamma.
+    feedthrough : {"zero", "free"}
+        Whether K came from a solve with ``Dk`` fixed to 0 or free.
+    stabilization : tuple of str
+        The re-solves made because a controller came out unstable (see
+        `solve_lmi`), one line each; empty if none were needed.
     """
 
     K: control.StateSpace
@@ -352,6 +359,8 @@ class LmiDesign:
     formulation: str
     balancing: np.ndarray | None = None
     gamma_opt_method: str | None = None
+    feedthrough: str = "free"
+    stabilization: tuple = ()
 
 
 # --------------------------------------------------------------------------
@@ -546,19 +555,32 @@ def _lmi_constraints(d: PlantPartition, v: _Vars, formulation: str,
     if formulation == "reduced":
         wy = [j for j in range(nw) if np.any(B1[:, j])]
         zx = [i for i in range(nz) if np.any(C1[i, :])]
-        if isinstance(Dh, np.ndarray) and not np.any(Dh) and not np.any(D11) \
-                and isinstance(g, Real) and g > strictness:
-            # Dcl = 0 and a fixed level (margin solves): the w block of LY (B_Y = B1) and
-            # the z block of LX (C_X = C1) are constants, so their Schur complements are
-            # exact and linear: [[M, B], [B', -g I]] <= -s I  <=>  M + B B' / (g - s) <= -s I.
-            # Cones n + nz and n + nw instead of n + nw + nz (6-axle halves: 45, 43
-            # instead of 51, 57), and the interior-point cost goes with (side)^6.
+        dh_zero = isinstance(Dh, np.ndarray) and not np.any(Dh)
+        if isinstance(g, Real) and g > strictness:
+            # A fixed level (margin solves): a w column of LY whose entries below the Y rows
+            # are constant with Dcl's column 0 (B_Y = B1 there: any column when Dhat = 0,
+            # a column with D21 = 0 -- a road input -- when Dhat is free) and a z row of LX
+            # likewise (C_X = C1: any row when Dhat = 0, a row with D12 = 0 -- travel, tyre
+            # force -- when Dhat is free) have exact, linear Schur complements:
+            # [[M, B], [B', -g I]] <= -s I  <=>  M + B B' / (g - s) <= -s I. With Dhat = 0
+            # the cones are n + nz and n + nw instead of n + nw + nz (6-axle halves: 45, 43
+            # instead of 51, 57); with Dhat free the road columns and the travel / tyre rows
+            # go (6-axle symmetric half: 57, 51 instead of 63, 63). The interior-point cost
+            # grows with a high power of the cone side.
             r = 1.0 / (g - strictness)
-            LY = cp.bmat([[HY + r * (B1 @ B1.T), Z((n, nz))],
-                          [2 * CY, -gz]])
-            LX = cp.bmat([[HX + r * (C1.T @ C1), Z((n, nw))],
-                          [2 * BX.T, -gw]])
-            sizes = [n + nz, n + nw]
+            no_d11_col = ~np.any(D11, axis=0)
+            no_d11_row = ~np.any(D11, axis=1)
+            if dh_zero:
+                elim_w, elim_z = no_d11_col, no_d11_row
+            else:
+                elim_w = no_d11_col & ~np.any(D21, axis=0)
+                elim_z = no_d11_row & ~np.any(D12, axis=1)
+            kw = np.flatnonzero(~elim_w)
+            kz = np.flatnonzero(~elim_z)
+            Bw, Cz = B1[:, elim_w], C1[elim_z, :]
+            LY = _schur_reduced(HY + r * (Bw @ Bw.T), BY[:, kw].T, CY, Dcl[:, kw], g)
+            LX = _schur_reduced(HX + r * (Cz.T @ Cz), BX.T, CX[kz, :], Dcl[kz, :], g)
+            sizes = [n + len(kw) + nz, n + nw + len(kz)]
         elif isinstance(Dh, np.ndarray) and not np.any(Dh) and not np.any(D11) and wy and zx:
             # Dcl = 0: a w column with B1 = 0 (a sensor noise) is a lone -gamma I block
             # of LY, a z row with C1 = 0 (a control-force weight) one of LX: dropped
@@ -590,6 +612,21 @@ def _lmi_constraints(d: PlantPartition, v: _Vars, formulation: str,
     if region is not None:
         cons += region_constraints(d, v, region)
     return cons
+
+
+def _schur_reduced(H, W, Zr, Dcl, g):
+    """Block-lower-triangular ``[[H, 0, 0], [2 W, -g I, 0], [2 Zr, 2 Dcl, -g I]]``
+    (see the module docstring's convention); the middle or last block row may be
+    empty (``W`` or ``Zr`` with 0 rows)."""
+    n = H.shape[0]
+    nw, nz = W.shape[0], Zr.shape[0]
+    Z = np.zeros
+    rows = [[H] + ([Z((n, nw))] if nw else []) + ([Z((n, nz))] if nz else [])]
+    if nw:
+        rows.append([2 * W, -g * np.eye(nw)] + ([Z((nw, nz))] if nz else []))
+    if nz:
+        rows.append([2 * Zr] + ([2 * Dcl] if nw else []) + [-g * np.eye(nz)])
+    return cp.bmat(rows) if len(rows) > 1 else H
 
 
 def region_constraints(d: PlantPartition, v, region: PoleRegion) -> list:
@@ -1089,7 +1126,11 @@ def solve_lmi(P, nmeas: int, ncon: int, *, feedthrough: str = "auto", **options)
     """`_solve_lmi` with the controller's feedthrough ``Dk`` chosen by ``feedthrough``.
 
     ``"auto"``: ``Dk = 0`` when ``D11 = 0`` (lossless for gamma, fewer
-    variables, smaller cones); ``"free"``: ``Dk`` is always a variable. The
+    variables, smaller cones), and if that controller is unstable the margin
+    solve is repeated at the same level with ``Dk`` free and the controller
+    with fewer unstable poles kept (the 6-axle halves: the strictly proper
+    max-margin K has 4 and 13 unstable poles, the one with a feedthrough
+    none; see `_stabilize`). ``"free"``: ``Dk`` is always a variable. The
     other options are `_solve_lmi`'s.
     """
     if feedthrough not in FEEDTHROUGH_MODES:
@@ -1105,7 +1146,8 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
                backoff: float = 0.01, pole_region=None, cap_factor: float = 1.0,
                formulation: str = "auto", scale: bool = True,
                solver_options: Mapping | None = None,
-               time_limit: float | None = None, min_gamma: str = "auto") -> LmiDesign:
+               time_limit: float | None = None, min_gamma: str = "auto",
+               stable_controller: bool = False) -> LmiDesign:
     """LMI synthesis and reconstruction of a full-order controller (no certificate).
 
     Parameters
@@ -1151,6 +1193,12 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
         (`synthesis.gamma_iteration.RiccatiTest.lmi_size`; raised 8x, twice,
         if infeasible). "auto": "riccati" where it applies, falling back to
         "lmi" if its margin solves fail.
+    stable_controller : bool
+        Require a stable K: if the controller is unstable after the
+        feedthrough retry of ``feedthrough="auto"``, re-solve with the other
+        feedthrough and at the raised levels ``(1 + backoff)^2`` and
+        ``(1 + backoff)^4`` times ``gamma_opt`` until one is stable;
+        `UnstableControllerError` (naming what was tried) if none is.
 
     Returns
     -------
@@ -1165,6 +1213,8 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
     if isinstance(backoff, bool) or not isinstance(backoff, Real) \
             or not (backoff >= 0 and math.isfinite(backoff)):
         raise ValueError(f"backoff must be a finite number >= 0, got {backoff!r}")
+    if not isinstance(stable_controller, bool):
+        raise ValueError(f"stable_controller must be True or False, got {stable_controller!r}")
     if isinstance(cap_factor, bool) or not isinstance(cap_factor, Real) \
             or not (cap_factor > 0 and math.isfinite(cap_factor)):
         raise ValueError(f"cap_factor must be a finite number > 0, got {cap_factor!r}")
@@ -1217,11 +1267,12 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
 
     balancing = None
     riccati = None
+    final_cap = None        # cap of the margin solve K comes from (None: no margin solve)
     if gamma is None and min_gamma != "lmi":
         riccati = _riccati_margin(d0, backoff, cap_factor, region, formulation_option,
                                   margin_solve, forced=min_gamma == "riccati")
     if riccati is not None:
-        gamma_opt, level, sol, ric_stats = riccati
+        gamma_opt, level, sol, ric_stats, final_cap = riccati
         solves += [ric_stats, sol.stats]
     elif gamma is None:
         min_formulation = _min_gamma_formulation(formulation_option, region,
@@ -1301,6 +1352,7 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
                 level, cap = ladder[k]
                 try:
                     sol = margin_solve(level, cap, fallback=False)
+                    final_cap = cap
                     break
                 except SolverTimeLimitError:
                     raise
@@ -1338,6 +1390,7 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
         cap = cap_factor * 1e3
         try:
             sol = margin_solve(level, cap, fallback=True)
+            final_cap = cap
         except (InfeasibleError, NumericalError) as exc:
             # Find out why: below the optimum, or only the cap too small? Clarabel
             # often stalls ("failed", a NumericalError) rather than certifying
@@ -1360,6 +1413,7 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
             cap2 = cap_factor * max(size_opt, 1e3)
             try:
                 sol = margin_solve(level, cap2, fallback=True)
+                final_cap = cap2
             except InfeasibleError as exc3:
                 raise InfeasibleError(
                     f"target gamma={level:.6g} is above gamma_opt = {opt.gamma:.6g} but not "
@@ -1368,11 +1422,98 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
         solves.append(sol.stats)
 
     K, cond = finish_controller(d0, ds, sc, sol)
+    dk_zero = isinstance(sol.Dhat, np.ndarray) and _dhat_zero(d0)
+    tried = []
+    if final_cap is not None and unstable_poles(K) and (dk_zero or stable_controller):
+        K, cond, sol, level, dk_zero = _stabilize(
+            d0, ds, sc, K, cond, sol, level, gamma_opt, backoff, final_cap, dk_zero,
+            margin_solve, solves, tried, ladder=stable_controller and gamma is None)
+    if stable_controller and unstable_poles(K):
+        p = np.linalg.eigvals(K.A)
+        raise UnstableControllerError(
+            f"stable_controller=True: every controller found is unstable (the last has "
+            f"{unstable_poles(K)} poles in the right half plane, largest real part "
+            f"{p.real.max():.4g} 1/s); tried " + ("; ".join(tried) or "nothing else (no "
+            f"margin solve: backoff=0)") + ". A plant whose control-to-measurement map violates "
+            f"the parity interlacing property (an odd number of real poles between two real "
+            f"right-half-plane zeros, infinity included) has no stable stabilizing controller "
+            f"at all (Youla, Bongiorno & Lu 1974)")
     return LmiDesign(K=K, gamma=float(level), gamma_opt=gamma_opt, solution=sol,
                      solves=tuple(solves), conditioning=cond, scaling=sc,
                      formulation=formulation, balancing=balancing,
+                     feedthrough="zero" if dk_zero else "free", stabilization=tuple(tried),
                      gamma_opt_method="riccati" if riccati is not None else
                      ("lmi" if gamma_opt is not None else None))
+
+
+def _stabilize(d0: PlantPartition, ds: PlantPartition, sc: Scaling, K, cond, sol, level,
+               gamma_opt, backoff, cap, dk_zero, margin_solve, solves: list, tried: list,
+               ladder: bool):
+    """Re-solves for a stable controller after the margin solve gave an unstable K.
+
+    Why K comes out unstable (measured on the shipped 6-axle weights, both halves,
+    on the Riccati and on the LMI route alike): the margin solve picks, among the many
+    controllers that reach the level, the one whose Lyapunov pair has the largest
+    coupling margin, and nothing in the LMI asks for a stable K. With ``Dk = 0`` that
+    controller has 4 (heave-pitch half) and 13 (roll-warp half) unstable poles; with
+    ``Dk`` free none (its large static gain does what the strictly proper K does with
+    unstable dynamics). Not a reconstruction artefact: every factorization ``N M' = I -
+    XY`` gives the same transfer function. A stable strictly proper K exists at the same
+    level (the Glover-Doyle central controller of the halves is stable), but not at the
+    max-margin point, and the margin of the bounded-real LMI left there is too small
+    (a shift of the controller's poles by more than 2e-3 1/s leaves it) to move the poles
+    of this K into the left half plane.
+
+    Attempts, in order: the other feedthrough at the same level (always, when D11 = 0 and
+    Dk was 0); with ``ladder`` (``stable_controller=True``) also the other feedthrough when
+    Dk was free and D11 = 0, then levels ``(1 + backoff)^2`` and ``(1 + backoff)^4``
+    ``gamma_opt`` with Dk free and, when D11 = 0, Dk = 0. The first stable controller
+    ends the search; otherwise the one with the fewest unstable poles is kept.
+
+    Returns ``(K, cond, sol, level, dk_zero)``; appends each solve's stats to ``solves``
+    and a line per attempt to ``tried``.
+    """
+    can_zero = not np.any(d0.D11) and DHAT_ZERO_WHEN_D11_ZERO
+    attempts = []
+    if dk_zero:
+        attempts.append((level, False))
+    elif ladder and can_zero:
+        attempts.append((level, True))
+    if ladder and gamma_opt is not None and backoff > 0:
+        for k in (1, 2):
+            raised = (1.0 + backoff) ** (2 ** k) * gamma_opt
+            attempts += [(raised, False)] + ([(raised, True)] if can_zero else [])
+    best = (unstable_poles(K), K, cond, sol, level, dk_zero)
+    tried.append(f"gamma={level:.6g}, Dk {'0' if dk_zero else 'free'}: {best[0]} unstable "
+                 f"pole(s)")
+    for lvl, zero in attempts:
+        token = _FEEDTHROUGH.set("auto" if zero else "free")
+        try:
+            sol2 = margin_solve(lvl, cap, fallback=False)
+        except SolverTimeLimitError:
+            raise
+        except (InfeasibleError, NumericalError) as exc:
+            tried.append(f"gamma={lvl:.6g}, Dk {'0' if zero else 'free'}: {str(exc)[:160]}")
+            continue
+        finally:
+            _FEEDTHROUGH.reset(token)
+        solves.append(sol2.stats)
+        try:
+            K2, cond2 = finish_controller(d0, ds, sc, sol2)
+        except NumericalError as exc:
+            tried.append(f"gamma={lvl:.6g}, Dk {'0' if zero else 'free'}: {exc}")
+            continue
+        count = unstable_poles(K2)
+        tried.append(f"gamma={lvl:.6g}, Dk {'0' if zero else 'free'}: {count} unstable pole(s)")
+        if count < best[0]:
+            best = (count, K2, cond2, sol2, lvl, zero)
+        if count == 0:
+            break
+    if best[4] != level and best[0] == 0:
+        warnings.warn(f"stable_controller: the first stable controller was found at the raised "
+                      f"level gamma = {best[4]:.6g} = {best[4] / gamma_opt:.4f} gamma_opt (tried: "
+                      f"{'; '.join(tried)})", SynthesisWarning, stacklevel=4)
+    return best[1], best[2], best[3], best[4], best[5]
 
 
 #: Cap of the margin solve after a Riccati gamma_opt, relative to the smallest
@@ -1445,7 +1586,7 @@ def _riccati_margin(d0: PlantPartition, backoff: float, cap_factor: float, regio
         if forced:
             raise error
         return None
-    return iteration.gamma, level, sol, stats
+    return iteration.gamma, level, sol, stats, cap
 
 
 def _balanced_resolve(d: PlantPartition, opt: LmiSolution, region, settings: dict,

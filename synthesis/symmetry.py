@@ -75,6 +75,7 @@ from .checks import (
     check_imaginary_axis_zeros,
     check_stabilizable_detectable,
     partition_plant,
+    warn_unstable_controller,
 )
 
 __all__ = [
@@ -995,7 +996,7 @@ def hinfsyn_mirror(P, nmeas: int, ncon: int, *, gamma: float | None = None, back
                    tol: float = 1e-3, formulation: str = "auto", cap_factor: float = 1.0, scale: bool = True,
                    rank_tol: float = 1e-8, symmetry_tol: float = 1e-9, parallel: bool = False,
                    worker_timeout: float = 1800.0, plant=None, min_gamma: str = "auto",
-                   feedthrough: str = "auto") -> MirrorDesign:
+                   feedthrough: str = "auto", stable_controller: bool = False) -> MirrorDesign:
     """H-infinity synthesis of a mirror-symmetric plant by its two halves, certified on the full plant.
 
     The options are those of `synthesis.hinfsyn` with ``method="lmi"``; each
@@ -1010,8 +1011,9 @@ def hinfsyn_mirror(P, nmeas: int, ncon: int, *, gamma: float | None = None, back
         Generalized plant, mirror symmetric (see `split_mirror`).
     nmeas, ncon : int
         Its partition.
-    gamma, backoff, pole_region, time_limit, solver_options, tol, formulation, cap_factor, scale, rank_tol, min_gamma, feedthrough
-        As in `synthesis.hinfsyn`.
+    gamma, backoff, pole_region, time_limit, solver_options, tol, formulation, cap_factor, scale, rank_tol, min_gamma, feedthrough, stable_controller
+        As in `synthesis.hinfsyn` (the feedthrough retry and ``stable_controller``
+        act on each half: the assembled K is stable iff both halves' are).
     symmetry_tol : float
         Tolerance of the symmetry test (`split_mirror`'s ``tol``).
     parallel : bool or {"thread", "process"}
@@ -1066,7 +1068,8 @@ def hinfsyn_mirror(P, nmeas: int, ncon: int, *, gamma: float | None = None, back
         raise ValueError(f"worker_timeout must be a finite number of seconds > 0, got {worker_timeout!r}")
     lmi_options = dict(gamma=gamma, backoff=backoff, pole_region=pole_region, cap_factor=cap_factor,
                        formulation=formulation, scale=scale, solver_options=solver_options,
-                       time_limit=time_limit, min_gamma=min_gamma, feedthrough=feedthrough)
+                       time_limit=time_limit, min_gamma=min_gamma, feedthrough=feedthrough,
+                       stable_controller=stable_controller)
     split = split_mirror(P, nmeas, ncon, tol=symmetry_tol, plant=plant)
     split_time = time.perf_counter() - t0
 
@@ -1110,6 +1113,7 @@ def _synthesize(P, nmeas, ncon, split, split_time, t0, lmi_options, gamma, tol, 
         if bad:
             raise CertificationError(f"hinfsyn_mirror: closed-loop poles outside pole_region: "
                                      f"{'; '.join(bad)}", certificate)
+    warn_unstable_controller(K, "hinfsyn_mirror")
 
     solves = tuple(s for h in halves if h.design is not None for s in h.design.solves)
     its = [s.iterations for s in solves]

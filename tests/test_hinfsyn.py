@@ -470,6 +470,10 @@ def test_backoff_solves_at_the_first_level_on_ill_conditioned_weights(variant, b
     gp = _quarter_car_variant(**variant)
     with warnings.catch_warnings():
         warnings.simplefilter("error", SynthesisWarning)   # no raised level, no inaccurate solve
+        # (K of the noise x10 variant has 2 unstable poles with Dk 0 and with Dk free: warned,
+        # and not this test's subject; stable_controller=True finds a stable K at 1.0201 gamma_opt)
+        warnings.filterwarnings("ignore", message=r".*the controller K has \d+ unstable pole",
+                                category=SynthesisWarning)
         res = hinfsyn(gp.P, gp.nmeas, gp.ncon, backoff=backoff)
     assert res.gamma == pytest.approx((1 + backoff) * res.gamma_opt, rel=1e-12)
     assert res.certificate.certified

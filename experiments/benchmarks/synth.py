@@ -167,6 +167,8 @@ def _quarter_car_section(repeats: int, print_fn) -> bool:
         ("slycot SB10AD", peer.time, peer.time, math.nan, peer.gamma, peer.norm, peer.confirmed),
     ], peer.time)
     print_fn(f"    vs earlier: {best / earlier:.2f}x the wall time, {cpu / earlier_cpu:.2f}x the CPU time")
+    print_fn(f"    unstable controller poles: this toolkit {result.unstable_controller_poles}, earlier "
+             f"{earlier_design.result.unstable_controller_poles}")
     if peer.error:
         print_fn(f"    {peer.error}")
     ok = best <= QUARTER_CAR_SECONDS and result.certificate.certified
@@ -244,6 +246,11 @@ def _six_axle_section(runs: int, full: bool, print_fn) -> bool:
         print_fn(f"    {half.half.name:<13} half: {half.half.P.nstates:>2} states, {half.half.ncon} u, "
                  f"{half.half.nmeas} y; gamma_opt {_fmt(half.gamma_opt)}, gamma {half.gamma:.6g}; "
                  f"{half.wall_time:.2f} s [{detail}]")
+    print_fn(f"    unstable controller poles: serial {serial.result.unstable_controller_poles}, parallel "
+             f"{result.unstable_controller_poles}, earlier {old.result.unstable_controller_poles}; halves' "
+             f"feedthrough (parallel run): " + ", ".join(
+                 f"{h.half.name} {h.design.feedthrough}" for h in (mirror.symmetric, mirror.antisymmetric)
+                 if h.design is not None))
     print_fn(f"    split {mirror.split_time:.3f} s (coupling {mirror.split.coupling:.1e}), certificate on the "
              f"full plant {mirror.certify_time:.3f} s; controller order {result.K.nstates}")
 

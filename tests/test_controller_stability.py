@@ -1,0 +1,130 @@
+"""Stability of the synthesized controller itself: the count on the result, the warning, the
+feedthrough retry of ``feedthrough="auto"``, ``stable_controller=True``, and the exact Schur
+elimination that makes the free-feedthrough margin solve smaller."""
+
+import warnings
+
+import control
+import numpy as np
+import pytest
+
+from synthesis import SynthesisWarning, hinfsyn
+from synthesis.checks import (DESIGN_LABEL, UnstableControllerError, partition_plant,
+                              unstable_poles, warn_unstable_controller)
+
+
+def parity_violating_plant():
+    """Regular generalized plant around G = (s - 1) / ((s - 2)(s + 1)).
+
+    G has a real RHP zero at 1 and one at infinity with one real pole (2) between them: by the
+    parity interlacing property (Youla, Bongiorno & Lu, Automatica 10, 1974) no *stable*
+    controller stabilizes it, so every H-infinity controller must be unstable.
+    w = [input disturbance, sensor noise], z = [y_clean, u], y = G (u + w1) + w2.
+    """
+    A = np.array([[0.0, 1.0], [2.0, 1.0]])     # s^2 - s - 2 = (s - 2)(s + 1)
+    Bu = np.array([[0.0], [1.0]])
+    C = np.array([[-1.0, 1.0]])                # numerator s - 1
+    B = np.hstack([Bu, np.zeros((2, 1)), Bu])
+    Cz = np.vstack([C, np.zeros((1, 2)), C])
+    D = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
+    return control.ss(A, B, Cz, D)
+
+
+def test_unstable_poles_counts_the_open_right_half_plane():
+    # eigenvalues 2, -1 (analytic: the companion matrix of (s - 2)(s + 1)), and 0 is not counted
+    assert unstable_poles(control.ss([[0.0, 1.0], [2.0, 1.0]], [[0.0], [1.0]], [[1.0, 0.0]], 0)) == 1
+    assert unstable_poles(control.ss([[0.0]], [[1.0]], [[1.0]], 0)) == 0
+    assert unstable_poles(control.ss([], [], [], [[2.0]])) == 0
+
+
+def test_a_plant_without_a_stable_stabilizing_controller_warns_and_stable_controller_raises():
+    P = parity_violating_plant()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = hinfsyn(P, 1, 1)
+    assert res.certificate.certified
+    assert res.unstable_controller_poles >= 1                # parity interlacing: unavoidable
+    assert "unstable pole(s)" in res.summary()
+    # feedthrough="auto" tried the strictly proper K, then one with Dk free at the same level
+    assert [s.stage for s in res.solves].count("max_margin") == 2
+    messages = [str(w.message) for w in caught if issubclass(w.category, SynthesisWarning)]
+    assert any("unstable pole" in m and "stable_controller=True" in m for m in messages)
+    with pytest.raises(UnstableControllerError, match=r"tried gamma=.*Dk 0.*Dk free.*parity"):
+        hinfsyn(P, 1, 1, stable_controller=True)
+
+
+def test_stable_controller_option_is_checked():
+    P = parity_violating_plant()
+    with pytest.raises(ValueError, match="stable_controller must be True or False"):
+        hinfsyn(P, 1, 1, stable_controller="yes")
+    with pytest.raises(ValueError, match=r"option stable_controller=True does not apply to method=.riccati."):
+        hinfsyn(P, 1, 1, method="riccati", stable_controller=True)
+
+
+def test_the_warning_names_the_design_being_synthesized():
+    K = control.ss([[1.0]], [[1.0]], [[1.0]], 0)
+    token = DESIGN_LABEL.set("design 'truck' (truck.yaml)")
+    try:
+        with pytest.warns(SynthesisWarning, match=r"^design 'truck' \(truck.yaml\): hinfsyn_mirror: "
+                                                  r"the controller K has 1 unstable pole"):
+            warn_unstable_controller(K, "hinfsyn_mirror")
+    finally:
+        DESIGN_LABEL.reset(token)
+
+
+def test_a_stable_quarter_car_controller_takes_no_retry():
+    """The shipped quarter car's strictly proper K is stable (measured, both routes): one margin
+    solve, no warning, Dk = 0 kept."""
+    from synthesis.design import shipped_design, synthesize
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SynthesisWarning)
+        design = synthesize(shipped_design("quarter_car"))
+    assert design.result.unstable_controller_poles == 0
+    assert [s.stage for s in design.result.solves].count("max_margin") == 1
+    assert np.all(np.asarray(design.K.D) == 0.0)
+
+
+def test_free_feedthrough_margin_lmi_drops_road_columns_and_travel_rows_exactly():
+    """With Dk free, the w columns with D21 = 0 and the z rows with D12 = 0 of the margin LMI have
+    exact Schur complements (synthesis.lmi._lmi_constraints): smaller cones, and the solution
+    still satisfies the full (2n + nw + nz) bounded-real LMI -- checked on the values, with the
+    closed-form Ahat -- and its closed loop meets the level (AB13DD)."""
+    from synthesis import lmi as L
+    from synthesis.design import build_generalized_plant, load_design, shipped_design
+    from synthesis.gamma_iteration import riccati_gamma_opt
+
+    gp = build_generalized_plant(load_design(shipped_design("quarter_car")))
+    d = partition_plant(gp.P, gp.nmeas, gp.ncon)
+    sc = L.compute_scaling(d)
+    ds = L.apply_scaling(d, sc)
+    d0 = ds.replace(D22=np.zeros_like(ds.D22))
+    level = 1.05 * riccati_gamma_opt(d0, start=L._open_loop_size(d0)).gamma
+    token = L._FEEDTHROUGH.set("free")
+    try:
+        sol = L.solve_max_margin(d0, level, 1e4)
+    finally:
+        L._FEEDTHROUGH.reset(token)
+    n, nw, nz = d0.n, d0.nw, d0.nz
+    roads = int(np.sum(~np.any(d0.D21, axis=0)))
+    no_force = int(np.sum(~np.any(d0.D12, axis=1)))
+    assert roads >= 1 and no_force >= 1
+    assert sol.stats.psd_sizes[:2] == (n + nw - roads + nz, n + nw + nz - no_force)
+    assert np.any(sol.Dhat != 0)
+    assert sol.lmi_max_eig <= 1e-6 * level
+    assert L._loop_meets_level(d0, sol, level)
+
+
+@pytest.mark.slow
+def test_six_axle_default_route_gives_a_stable_controller():
+    """Measured (this issue): on the shipped 6-axle weights the strictly proper max-margin K has
+    4 (heave-pitch half) and 13 (roll-warp half) unstable poles on both the Riccati and the LMI
+    route; the feedthrough retry of the default route gives a stable K at the same level."""
+    from synthesis.design import shipped_design, synthesize
+
+    design = synthesize(shipped_design("six_axle"), min_gamma="auto", feedthrough="auto",
+                        parallel=True)
+    assert design.result.unstable_controller_poles == 0
+    for half in (design.details.symmetric, design.details.antisymmetric):
+        assert half.design.feedthrough == "free"
+        assert "Dk 0:" in half.design.stabilization[0]
