@@ -204,6 +204,10 @@ def _six_axle_section(runs: int, full: bool, print_fn) -> bool:
         lambda: _six_axle_design(path, parallel=True, **today), runs)
     old_elapsed, old_first, old_cpu, (old, _) = _timed_cpu(
         lambda: _six_axle_design(path, min_gamma="lmi", feedthrough="free"), 1)
+    # the Riccati route with Dk free from the start: no strictly proper solve to discard when
+    # its K comes out unstable (the default's retry; see synthesis.lmi._stabilize)
+    free_elapsed, free_first, free_cpu, (free, _) = _timed_cpu(
+        lambda: _six_axle_design(path, parallel=True, min_gamma="auto", feedthrough="free"), runs)
     result = mirror.result
     P = generalized.P
     peer = slycot_peer(P, generalized.nmeas, generalized.ncon)
@@ -219,6 +223,9 @@ def _six_axle_section(runs: int, full: bool, print_fn) -> bool:
             ("this toolkit (mirror, parallel)", elapsed, first, result.gamma_opt, result.gamma,
              result.certified_norm, result.certificate.certified, cpu,
              result.conditioning.controller_matrix_norm),
+            ("Riccati route, Dk free (parallel)", free_elapsed, free_first, free.result.gamma_opt,
+             free.result.gamma, free.result.certified_norm, free.result.certificate.certified, free_cpu,
+             free.result.conditioning.controller_matrix_norm),
             ("earlier (min-gamma LMI, serial)", old_elapsed, old_first, old.result.gamma_opt, old.result.gamma,
              old.result.certified_norm, old.result.certificate.certified, old_cpu,
              old.result.conditioning.controller_matrix_norm),
@@ -247,7 +254,8 @@ def _six_axle_section(runs: int, full: bool, print_fn) -> bool:
                  f"{half.half.nmeas} y; gamma_opt {_fmt(half.gamma_opt)}, gamma {half.gamma:.6g}; "
                  f"{half.wall_time:.2f} s [{detail}]")
     print_fn(f"    unstable controller poles: serial {serial.result.unstable_controller_poles}, parallel "
-             f"{result.unstable_controller_poles}, earlier {old.result.unstable_controller_poles}; halves' "
+             f"{result.unstable_controller_poles}, Dk free {free.result.unstable_controller_poles}, earlier "
+             f"{old.result.unstable_controller_poles}; halves' "
              f"feedthrough (parallel run): " + ", ".join(
                  f"{h.half.name} {h.design.feedthrough}" for h in (mirror.symmetric, mirror.antisymmetric)
                  if h.design is not None))
