@@ -161,7 +161,7 @@ def _named(P, K, nmeas, ncon):
 def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_region=None,
             time_limit=None, solver_options=None, tol=1e-3, formulation="auto",
             cap_factor=1.0, scale=True, rank_tol=1e-8, min_gamma="auto", feedthrough="auto",
-            stable_controller=False, polish=None):
+            stable_controller=False):
     """H-infinity synthesis of a full-order controller, with a certificate.
 
     Parameters
@@ -227,10 +227,6 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
         is stable. Without it an unstable K is returned with a
         `SynthesisWarning`; `HinfResult.unstable_controller_poles` counts
         its unstable poles.
-    polish : float, optional
-        One more margin solve at ``(1 + polish) gamma_opt`` (``0 < polish <
-        backoff``) under the back-off solve's cap; kept only if K is no less
-        stable and no larger (`synthesis.lmi.solve_lmi`). None: off.
 
     Returns
     -------
@@ -276,18 +272,17 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
                    types.MappingProxyType(dict(solver_options)),
                    tol=tol, formulation=formulation, cap_factor=cap_factor, scale=scale,
                    rank_tol=rank_tol, min_gamma=min_gamma, feedthrough=feedthrough,
-                   stable_controller=stable_controller, polish=polish)
+                   stable_controller=stable_controller)
     data = partition_plant(P, nmeas, ncon)
     if method == "riccati":
         given = dict(gamma=gamma, backoff=backoff, pole_region=pole_region,
                      time_limit=time_limit, solver_options=solver_options,
                      formulation=formulation, cap_factor=cap_factor, scale=scale,
                      min_gamma=min_gamma, feedthrough=feedthrough,
-                     stable_controller=stable_controller, polish=polish)
+                     stable_controller=stable_controller)
         lmi_only = dict(gamma=None, backoff=0.01, pole_region=None, time_limit=None,
                         solver_options=None, formulation="auto", cap_factor=1.0, scale=True,
-                        min_gamma="auto", feedthrough="auto", stable_controller=False,
-                        polish=None)
+                        min_gamma="auto", feedthrough="auto", stable_controller=False)
         for name, default in lmi_only.items():
             if given[name] != default:
                 raise ValueError(f"option {name}={given[name]!r} does not apply to "
@@ -310,7 +305,7 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
                            formulation=formulation, scale=scale,
                            solver_options=solver_options, time_limit=time_limit,
                            min_gamma=min_gamma, feedthrough=feedthrough,
-                           stable_controller=stable_controller, polish=polish)
+                           stable_controller=stable_controller)
         # status of the solve K was reconstructed from (solve_lmi warned if inaccurate)
         inaccurate = design.solution.stats.status != "optimal"
         K = design.K

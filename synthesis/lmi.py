@@ -347,9 +347,6 @@ class LmiDesign:
     stabilization : tuple of str
         The re-solves made because a controller came out unstable (see
         `solve_lmi`), one line each; empty if none were needed.
-    polish : str
-        Outcome of the polish solve (``polish`` option): "accepted ...",
-        "rejected ..." or "" when none was made.
     """
 
     K: control.StateSpace
@@ -364,7 +361,6 @@ class LmiDesign:
     gamma_opt_method: str | None = None
     feedthrough: str = "free"
     stabilization: tuple = ()
-    polish: str = ""
 
 
 # --------------------------------------------------------------------------
@@ -1155,7 +1151,7 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
                formulation: str = "auto", scale: bool = True,
                solver_options: Mapping | None = None,
                time_limit: float | None = None, min_gamma: str = "auto",
-               stable_controller: bool = False, polish: float | None = None) -> LmiDesign:
+               stable_controller: bool = False) -> LmiDesign:
     """LMI synthesis and reconstruction of a full-order controller (no certificate).
 
     Parameters
@@ -1207,13 +1203,6 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
         feedthrough and at the raised levels ``(1 + backoff)^2`` and
         ``(1 + backoff)^4`` times ``gamma_opt`` until one is stable;
         `UnstableControllerError` (naming what was tried) if none is.
-    polish : float, optional
-        After the back-off solve, one more margin solve at the tighter level
-        ``(1 + polish) gamma_opt`` under the same cap on ``||X||, ||Y||``;
-        its controller replaces the first only if it is no less stable and
-        ``||[Ak Bk; Ck Dk]||`` is at most `POLISH_K_RATIO` times the first's
-        (the closed loop then meets the tighter level: `_loop_meets_level`).
-        None (default): no polish solve.
 
     Returns
     -------
@@ -1228,9 +1217,6 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
     if isinstance(backoff, bool) or not isinstance(backoff, Real) \
             or not (backoff >= 0 and math.isfinite(backoff)):
         raise ValueError(f"backoff must be a finite number >= 0, got {backoff!r}")
-    if polish is not None and (isinstance(polish, bool) or not isinstance(polish, Real)
-                               or not (0 < polish < backoff and math.isfinite(polish))):
-        raise ValueError(f"polish must be None or a number in (0, backoff={backoff!r}), got {polish!r}")
     if not isinstance(stable_controller, bool):
         raise ValueError(f"stable_controller must be True or False, got {stable_controller!r}")
     if isinstance(cap_factor, bool) or not isinstance(cap_factor, Real) \
@@ -1446,11 +1432,6 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
         K, cond, sol, level, dk_zero = _stabilize(
             d0, ds, sc, K, cond, sol, level, gamma_opt, backoff, final_cap, dk_zero,
             margin_solve, solves, tried, ladder=stable_controller and gamma is None)
-    polish_note = ""
-    if polish is not None and final_cap is not None and gamma is None and gamma_opt is not None \
-            and (1.0 + polish) * gamma_opt < level * (1 - 1e-9):
-        K, cond, sol, level, polish_note = _polish(d0, ds, sc, K, cond, sol, level, gamma_opt, polish,
-                                                   final_cap, dk_zero, margin_solve, solves)
     if stable_controller and unstable_poles(K):
         p = np.linalg.eigvals(K.A)
         raise UnstableControllerError(
@@ -1465,7 +1446,6 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
                      solves=tuple(solves), conditioning=cond, scaling=sc,
                      formulation=formulation, balancing=balancing,
                      feedthrough="zero" if dk_zero else "free", stabilization=tuple(tried),
-                     polish=polish_note,
                      gamma_opt_method="riccati" if riccati is not None else
                      ("lmi" if gamma_opt is not None else None))
 
@@ -1538,36 +1518,6 @@ def _stabilize(d0: PlantPartition, ds: PlantPartition, sc: Scaling, K, cond, sol
                       f"level gamma = {best[4]:.6g} = {best[4] / gamma_opt:.4f} gamma_opt (tried: "
                       f"{'; '.join(tried)})", SynthesisWarning, stacklevel=4)
     return best[1], best[2], best[3], best[4], best[5]
-
-
-#: A polished controller is accepted only if its ``||[Ak Bk; Ck Dk]||`` is at most this
-#: multiple of the back-off controller's (see `solve_lmi`'s ``polish``).
-POLISH_K_RATIO = 1.0
-
-
-def _polish(d0, ds, sc, K, cond, sol, level, gamma_opt, polish, cap, dk_zero, margin_solve,
-            solves: list):
-    """The polish solve of `solve_lmi` (its ``polish`` option): ``(K, cond, sol, level, note)``."""
-    target = (1.0 + polish) * gamma_opt
-    token = _FEEDTHROUGH.set("auto" if dk_zero else "free")
-    try:
-        sol2 = margin_solve(target, cap, fallback=False)
-        K2, cond2 = finish_controller(d0, ds, sc, sol2)
-    except SolverTimeLimitError:
-        raise
-    except (InfeasibleError, NumericalError) as exc:
-        return K, cond, sol, level, f"rejected: gamma={target:.6g} not reached within the cap: {str(exc)[:120]}"
-    finally:
-        _FEEDTHROUGH.reset(token)
-    solves.append(sol2.stats)
-    ratio = cond2.controller_matrix_norm / cond.controller_matrix_norm
-    if unstable_poles(K2) > unstable_poles(K):
-        return K, cond, sol, level, (f"rejected: gamma={target:.6g} gives {unstable_poles(K2)} unstable "
-                                     f"controller poles against {unstable_poles(K)}")
-    if not ratio <= POLISH_K_RATIO:
-        return K, cond, sol, level, (f"rejected: gamma={target:.6g} needs ||K|| x{ratio:.3g} "
-                                     f"(accepted up to x{POLISH_K_RATIO:g})")
-    return K2, cond2, sol2, target, f"accepted: gamma={target:.6g}, ||K|| x{ratio:.3g}"
 
 
 #: Cap of the margin solve after a Riccati gamma_opt, relative to the smallest

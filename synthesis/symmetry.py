@@ -996,8 +996,7 @@ def hinfsyn_mirror(P, nmeas: int, ncon: int, *, gamma: float | None = None, back
                    tol: float = 1e-3, formulation: str = "auto", cap_factor: float = 1.0, scale: bool = True,
                    rank_tol: float = 1e-8, symmetry_tol: float = 1e-9, parallel: bool = False,
                    worker_timeout: float = 1800.0, plant=None, min_gamma: str = "auto",
-                   feedthrough: str = "auto", stable_controller: bool = False,
-                   polish: float | None = None) -> MirrorDesign:
+                   feedthrough: str = "auto", stable_controller: bool = False) -> MirrorDesign:
     """H-infinity synthesis of a mirror-symmetric plant by its two halves, certified on the full plant.
 
     The options are those of `synthesis.hinfsyn` with ``method="lmi"``; each
@@ -1012,7 +1011,7 @@ def hinfsyn_mirror(P, nmeas: int, ncon: int, *, gamma: float | None = None, back
         Generalized plant, mirror symmetric (see `split_mirror`).
     nmeas, ncon : int
         Its partition.
-    gamma, backoff, pole_region, time_limit, solver_options, tol, formulation, cap_factor, scale, rank_tol, min_gamma, feedthrough, stable_controller, polish
+    gamma, backoff, pole_region, time_limit, solver_options, tol, formulation, cap_factor, scale, rank_tol, min_gamma, feedthrough, stable_controller
         As in `synthesis.hinfsyn` (the feedthrough retry and ``stable_controller``
         act on each half: the assembled K is stable iff both halves' are).
     symmetry_tol : float
@@ -1070,7 +1069,7 @@ def hinfsyn_mirror(P, nmeas: int, ncon: int, *, gamma: float | None = None, back
     lmi_options = dict(gamma=gamma, backoff=backoff, pole_region=pole_region, cap_factor=cap_factor,
                        formulation=formulation, scale=scale, solver_options=solver_options,
                        time_limit=time_limit, min_gamma=min_gamma, feedthrough=feedthrough,
-                       stable_controller=stable_controller, polish=polish)
+                       stable_controller=stable_controller)
     split = split_mirror(P, nmeas, ncon, tol=symmetry_tol, plant=plant)
     split_time = time.perf_counter() - t0
 

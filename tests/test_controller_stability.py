@@ -128,3 +128,27 @@ def test_six_axle_default_route_gives_a_stable_controller():
     for half in (design.details.symmetric, design.details.antisymmetric):
         assert half.design.feedthrough == "free"
         assert "Dk 0:" in half.design.stabilization[0]
+
+
+def test_margin_solve_at_a_tight_level_with_a_large_cap_is_not_declared_infeasible():
+    """Regression: the feasibility test of the margin solve was mu > 1e-10 cap, so at the caps
+    tight levels need (this plant's back-off solution has ||X|| ~ 1.2e7) a feasible solution
+    with mu ~ 8.7e-4 was rejected at every cap. Reference for feasibility: the Riccati
+    existence conditions hold at the level (Glover-Doyle; synthesis.gamma_iteration), and the
+    returned pair's coupling margin and reconstructed closed loop are checked here."""
+    from experiments.benchmarks.synth_family import family
+    from synthesis import lmi as L
+    from synthesis.gamma_iteration import riccati_test
+
+    (_, _, ny, nu, P), = family(sizes=(2,), classes=("regular",))
+    design = L.solve_lmi(P, ny, nu)
+    d = partition_plant(P, ny, nu)
+    ds = L.apply_scaling(d, design.scaling)
+    d0 = ds.replace(D22=np.zeros_like(ds.D22))
+    cap = max(np.linalg.norm(design.solution.X, 2), np.linalg.norm(design.solution.Y, 2))
+    assert cap > 1e6                                   # the regime the old threshold broke
+    level = 1.002 * design.gamma_opt
+    assert riccati_test(d0, level).feasible
+    sol = L.solve_max_margin(d0, level, cap)
+    assert 0 < sol.mu < 1e-10 * cap                    # rejected before the fix
+    assert L._loop_meets_level(d0, sol, level)
