@@ -47,6 +47,8 @@ __all__ = [
     "DESIGN_LABEL",
     "unstable_poles",
     "warn_unstable_controller",
+    "fixed_modes",
+    "check_region_fixed_modes",
 ]
 
 
@@ -310,6 +312,36 @@ def check_stabilizable_detectable(data: PlantPartition, *, rank_tol: float = 1e-
                 f"rank_tol = {rank_tol:g}, V its right eigenvectors). No controller can "
                 f"stabilize it; check the measurements (nmeas) and unstable weights."
             )
+
+
+def fixed_modes(data: PlantPartition, *, rank_tol: float = 1e-8) -> np.ndarray:
+    """Eigenvalues of A that are closed-loop poles for every controller: not controllable
+    from u or not observable from y (PBH measure as in `check_stabilizable_detectable`),
+    e.g. the poles of a performance weight that the measurements do not see."""
+    lam = np.linalg.eigvals(data.A) if data.n else np.zeros(0, dtype=complex)
+    fixed = [l for l in lam
+             if _pbh_measure(data.A, l, data.B2, left=True) <= rank_tol
+             or _pbh_measure(data.A, l, data.C2, left=False) <= rank_tol]
+    return np.array(fixed, dtype=complex)
+
+
+def check_region_fixed_modes(data: PlantPartition, region, *, rank_tol: float = 1e-8) -> None:
+    """InfeasibleError if a fixed mode (`fixed_modes`) lies outside the pole region: no
+    controller moves it, so the region LMI is infeasible (Clarabel reports that as a
+    numerical failure, not as infeasibility: measured on quarter_car_mixed.yaml with
+    max_magnitude 600, whose force weight has its pole at -6538 rad/s)."""
+    if region is None:
+        return
+    fixed = fixed_modes(data, rank_tol=rank_tol)
+    bad = region.violations(fixed)
+    if bad:
+        outside = [l for l in fixed if region.violations(np.array([l]))]
+        listed = ", ".join(f"{l:.6g}" for l in outside[:6])
+        raise InfeasibleError(
+            f"pole_region cannot be met: the closed loop keeps the plant's fixed poles at "
+            f"s = {listed} (not controllable from u or not observable from y, e.g. a weight "
+            f"filter's own poles), and {'; '.join(bad)}. No controller moves them: widen the "
+            f"region or move those poles (e.g. the weight's corner).")
 
 
 def _typical_frequency(A: np.ndarray) -> float:

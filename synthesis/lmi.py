@@ -101,6 +101,7 @@ from .checks import (
     SolverTimeLimitError,
     SynthesisWarning,
     UnstableControllerError,
+    check_region_fixed_modes,
     partition_plant,
     unstable_poles,
 )
@@ -648,8 +649,11 @@ def region_constraints(d: PlantPartition, v, region: PoleRegion) -> list:
         v.psd_sizes.append(2 * n)
     if region.max_magnitude is not None:
         r = region.max_magnitude
-        # |s| < r:  [[-r Pm, Q], [Q', -r Pm]] <= 0
-        cons.append(cp.bmat([[-r * Pm, Z2], [2 * Q.T, -r * Pm]]) << 0)
+        # |s| < r:  [[-r Pm, Q], [Q', -r Pm]] <= 0, divided by r (exact): unscaled, its
+        # diagonal blocks are r times the others', and Clarabel failed in its first
+        # iteration on the mixed quarter car (h2hinfsyn) at r = 600 .. 1e5 (the r Pm blocks
+        # against Q ~ A ~ 1e4); scaled, it solves.
+        cons.append(cp.bmat([[-Pm, Z2], [(2.0 / r) * Q.T, -Pm]]) << 0)
         v.psd_sizes.append(4 * n)
     if region.min_damping is not None:
         theta = math.acos(region.min_damping)
@@ -1241,6 +1245,7 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
     ds = apply_scaling(data, sc)
     d0 = ds.replace(D22=np.zeros_like(ds.D22))
     # (pole regions are invariant under the diagonal state scaling)
+    check_region_fixed_modes(d0, region)
 
     solves = []
 

@@ -55,7 +55,8 @@ import numpy as np
 from .certificate import certify_closed_loop, certify_gramian, single_blas_thread
 from .checks import (CertificationError, InfeasibleError, NumericalError, PlantError,
                      PlantPartition, SolverTimeLimitError, SynthesisWarning,
-                     check_stabilizable_detectable, partition_plant, regularity)
+                     check_region_fixed_modes, check_stabilizable_detectable, partition_plant,
+                     regularity)
 from .lmi import (_BALANCE_COND, _RELAXED_SETTINGS, Conditioning, LmiSolution, PoleRegion, Scaling,
                   _raise_for_status, _solve, _Vars, apply_scaling, balance_coupling, clarabel_settings,
                   compute_scaling, finish_controller, loop_transform_d22, region_constraints,
@@ -779,6 +780,7 @@ def h2hinfsyn(P, nmeas: int, ncon: int, channels, *, backoff: float = 0.01, pole
     check_stabilizable_detectable(ds, rank_tol=rank_tol)
     d0 = ds.replace(D22=np.zeros_like(ds.D22))
     _check_feedthrough(d0, resolved)
+    check_region_fixed_modes(d0, region, rank_tol=rank_tol)
     d0, sol, levels, J, J_opt, solves, status = _solve_mixed(
         d0, resolved, region, settings, backoff, cap_factor, _dhat_feasible(d0, resolved))
     K, cond = finish_controller(d0, ds, sc, sol)

@@ -152,3 +152,33 @@ def test_margin_solve_at_a_tight_level_with_a_large_cap_is_not_declared_infeasib
     sol = L.solve_max_margin(d0, level, cap)
     assert 0 < sol.mu < 1e-10 * cap                    # rejected before the fix
     assert L._loop_meets_level(d0, sol, level)
+
+
+def test_a_pole_region_excluding_a_fixed_closed_loop_pole_is_infeasible_with_the_reason():
+    """quarter_car_mixed.yaml's force weight has its pole at -6538 rad/s (makeweight rising to
+    6540 rad/s) and y does not see it, so it is a closed-loop pole of every controller; a disk
+    of radius 600 rad/s cannot hold it. Before: Clarabel 'failed' after a long solve; now an
+    InfeasibleError naming the pole, before any solve. Reference: the PBH test (the mode's right
+    eigenvector v has C2 v = 0 exactly: the weight state is not measured)."""
+    from synthesis import InfeasibleError
+    from synthesis.design import shipped_design, synthesize
+
+    with pytest.raises(InfeasibleError, match=r"fixed poles at s = -6538\.\d+.*max_magnitude 600"):
+        synthesize(shipped_design("quarter_car_mixed"), pole_region={"max_magnitude": 600.0})
+    with pytest.raises(InfeasibleError, match=r"fixed poles at s = -6538"):
+        synthesize(shipped_design("quarter_car"), pole_region={"max_magnitude": 600.0})
+
+
+@pytest.mark.slow
+def test_mixed_design_with_a_disk_region_solves():
+    """Regression: the disk LMI [[-r Pm, Q], [Q', -r Pm]] made Clarabel fail in its first
+    iteration on the mixed quarter car at r = 600 .. 1e5; divided by r it solves. Reference
+    for the H2 level: the same design without a region (0.5496, quarter_car_mixed.yaml via
+    `bench synth`): a disk at 1e5 rad/s (15x the fastest fixed pole) costs little."""
+    from synthesis.design import shipped_design, synthesize
+
+    design = synthesize(shipped_design("quarter_car_mixed"), pole_region={"max_magnitude": 1e5})
+    h2 = design.result.channel("h2")
+    assert design.certified_norm <= design.result.channel("hinf").bound * (1 + 1e-3)
+    assert h2.certified_norm <= 0.5496 * 1.02
+    assert np.abs(np.linalg.eigvals(design.result.closed_loop.A)).max() <= 1e5
