@@ -21,6 +21,7 @@ optimal controller tends to be fast and large, which the back-off step of
 
 from __future__ import annotations
 
+import contextvars
 import warnings
 from dataclasses import dataclass
 from numbers import Integral
@@ -42,6 +43,12 @@ __all__ = [
     "check_stabilizable_detectable",
     "check_imaginary_axis_zeros",
     "regularity",
+    "UnstableControllerError",
+    "DESIGN_LABEL",
+    "unstable_poles",
+    "warn_unstable_controller",
+    "fixed_modes",
+    "check_region_fixed_modes",
 ]
 
 
@@ -80,8 +87,44 @@ class CertificationError(SynthesisError):
         self.certificate = certificate
 
 
+class UnstableControllerError(SynthesisError):
+    """``stable_controller=True`` and no stable controller was found (what was tried is
+    in the message)."""
+
+
 class SynthesisWarning(UserWarning):
     """A condition that does not stop the LMI method but deserves attention."""
+
+
+#: What the unstable-controller warning calls the problem being solved: set by
+#: `synthesis.design.synthesize` to the design's name and file for the duration of its solve.
+DESIGN_LABEL: contextvars.ContextVar[str] = contextvars.ContextVar("design_label", default="")
+
+
+def unstable_poles(K) -> int:
+    """Number of poles of the controller K (a StateSpace) with a positive real part."""
+    A = np.asarray(K.A, dtype=float)
+    if A.size == 0:
+        return 0
+    return int(np.sum(np.linalg.eigvals(A).real > 0))
+
+
+def warn_unstable_controller(K, function: str, stacklevel: int = 3) -> None:
+    """SynthesisWarning if K is unstable: certified in lft(P, K), but around a saturating
+    or switched actuator (a semi-active damper clips the force) an unstable K is not safe."""
+    count = unstable_poles(K)
+    if not count:
+        return
+    label = DESIGN_LABEL.get()
+    where = f"{label}: " if label else ""
+    top = float(np.linalg.eigvals(np.asarray(K.A, dtype=float)).real.max())
+    warnings.warn(
+        f"{where}{function}: the controller K has {count} unstable pole(s) (largest real part "
+        f"{top:.4g} 1/s). It is certified in the linear loop lft(P, K), but around a saturating "
+        f"actuator (a semi-active damper clips the force) an unstable K is not safe. Remedy: "
+        f"stable_controller=True (in a weights file: solver: {{stable_controller: true}}), which "
+        f"re-solves with the other controller feedthrough and at raised levels until K is "
+        f"stable, or feedthrough='free'", SynthesisWarning, stacklevel=stacklevel)
 
 
 @dataclass(frozen=True)
@@ -269,6 +312,36 @@ def check_stabilizable_detectable(data: PlantPartition, *, rank_tol: float = 1e-
                 f"rank_tol = {rank_tol:g}, V its right eigenvectors). No controller can "
                 f"stabilize it; check the measurements (nmeas) and unstable weights."
             )
+
+
+def fixed_modes(data: PlantPartition, *, rank_tol: float = 1e-8) -> np.ndarray:
+    """Eigenvalues of A that are closed-loop poles for every controller: not controllable
+    from u or not observable from y (PBH measure as in `check_stabilizable_detectable`),
+    e.g. the poles of a performance weight that the measurements do not see."""
+    lam = np.linalg.eigvals(data.A) if data.n else np.zeros(0, dtype=complex)
+    fixed = [l for l in lam
+             if _pbh_measure(data.A, l, data.B2, left=True) <= rank_tol
+             or _pbh_measure(data.A, l, data.C2, left=False) <= rank_tol]
+    return np.array(fixed, dtype=complex)
+
+
+def check_region_fixed_modes(data: PlantPartition, region, *, rank_tol: float = 1e-8) -> None:
+    """InfeasibleError if a fixed mode (`fixed_modes`) lies outside the pole region: no
+    controller moves it, so the region LMI is infeasible (Clarabel reports that as a
+    numerical failure, not as infeasibility: measured on quarter_car_mixed.yaml with
+    max_magnitude 600, whose force weight has its pole at -6538 rad/s)."""
+    if region is None:
+        return
+    fixed = fixed_modes(data, rank_tol=rank_tol)
+    bad = region.violations(fixed)
+    if bad:
+        outside = [l for l in fixed if region.violations(np.array([l]))]
+        listed = ", ".join(f"{l:.6g}" for l in outside[:6])
+        raise InfeasibleError(
+            f"pole_region cannot be met: the closed loop keeps the plant's fixed poles at "
+            f"s = {listed} (not controllable from u or not observable from y, e.g. a weight "
+            f"filter's own poles), and {'; '.join(bad)}. No controller moves them: widen the "
+            f"region or move those poles (e.g. the weight's corner).")
 
 
 def _typical_frequency(A: np.ndarray) -> float:
