@@ -394,13 +394,19 @@ class SimulationConfig(_Strict):
 
     ``duration`` [s] and ``controller_dt`` [s] (None: every step) are whole
     multiples of the integration step ``dt`` [s]; ``engine`` selects the
-    compiled CasADi path or the NumPy reference.
+    compiled CasADi path or the NumPy reference; ``jit`` (CasADi only)
+    compiles each loop structure to C once, cached on disk: seconds for the
+    quarter car, many minutes for the 6-axle vehicle with an H-infinity K,
+    then much faster runs. Worth it when many designs share one structure
+    (same orders, sensors and nominal damping, which is a constant of the
+    compiled loop), e.g. a sweep over weight gains.
     """
 
     duration: Positive
     dt: Positive = 1e-4
     controller_dt: Positive | None = 1e-3
     engine: Literal["casadi", "numpy"] = "casadi"
+    jit: bool = False
 
     @model_validator(mode="after")
     def _consistent(self) -> SimulationConfig:
@@ -414,6 +420,8 @@ class SimulationConfig(_Strict):
             steps = value / self.dt
             if round(steps) < 1 or abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
                 raise ValueError(f"{field} ({value} s) must be a whole multiple of dt ({self.dt} s)")
+        if self.jit and self.engine != "casadi":
+            raise ValueError(f"jit applies to engine 'casadi' only, got engine {self.engine!r}")
         return self
 
 

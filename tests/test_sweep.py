@@ -193,6 +193,8 @@ def test_every_point_is_validated_before_any_work(monkeypatch):
         sweep(WEIGHTS, GRID, roads=[ROAD], progress=False, synth_options={"bakoff": 0.1})
     with pytest.raises(ValueError, match=r"sim_options\.dt"):
         sweep(WEIGHTS, GRID, roads=[ROAD], progress=False, sim_options={"dt": -1.0})
+    with pytest.raises(ValueError, match=r"sim_options.*jit applies to engine 'casadi' only"):
+        sweep(WEIGHTS, GRID, roads=[ROAD], progress=False, sim_options={"jit": True, "engine": "numpy"})
     with pytest.raises(ValueError, match=r"roads\[0\]\.hieght: unknown key"):
         sweep(WEIGHTS, GRID, roads=[{**ROAD, "hieght": 1.0}], progress=False)
     with pytest.raises(ValueError, match=r"hinf_options: unknown option\(s\) \['shceme'\]"):
@@ -396,3 +398,19 @@ def test_sweep_is_reachable_as_experiments_sweep():
     import experiments
     from experiments.weightspace.sweeper import sweep as sweep_function
     assert experiments.sweep is sweep_function
+
+
+def test_jit_simulation_gives_the_interpreted_metrics():
+    """``simulation.jit`` compiles the loop to C (once per structure): same metrics as CasADi's VM.
+
+    Reference: the interpreted CasADi run of the same point (the harness's own tests hold the
+    compiled and interpreted paths to rounding).
+    """
+    grid = {"nominal_damping": [5000.0]}
+    plain = sweep(WEIGHTS, grid, roads=[ROAD], sim_options=SIMULATION, progress=False, include_reference=None)
+    compiled = sweep(WEIGHTS, grid, roads=[ROAD], sim_options={**SIMULATION, "jit": True}, progress=False,
+                     include_reference=None)
+    expected = plain.rows[0].metrics[ROAD["name"]]
+    got = compiled.rows[0].metrics[ROAD["name"]]
+    for name, value in expected.items():
+        assert got[name] == pytest.approx(value, rel=1e-9, abs=1e-12), name

@@ -181,7 +181,8 @@ def run_experiment(built: BuiltExperiment, *, plots: bool = True, log: Callable[
             if log is not None:
                 log(f"simulating {vehicle.name} on {road.name}: {len(cases)} controllers "
                     f"({simulation.engine} engine)")
-            results = simulate(cases, engine=simulation.engine, **dict(simulate_options or {}))
+            results = simulate(cases, engine=simulation.engine,
+                               **{"jit": simulation.jit, **dict(simulate_options or {})})
             for entry, result in zip(entries, results, strict=True):
                 try:
                     metrics = ride_metrics(result)

@@ -195,7 +195,7 @@ def evaluate_point(task: PointTask) -> dict[str, Any]:
                                 duration=simulation["duration"], dt=simulation["dt"],
                                 controller_dt=simulation["controller_dt"], name=f"point_{task.index}/{road.name}")
                  for road in task.roads]
-        results = simulate(cases, engine=simulation["engine"])
+        results = simulate(cases, engine=simulation["engine"], jit=simulation.get("jit", False))
         stage = "metrics"
         row["metrics"] = {road.name: ride_metrics(outcome) for road, outcome in zip(task.roads, results, strict=True)}
     except Exception as error:  # noqa: BLE001
@@ -444,7 +444,7 @@ def simulate_references(references: Sequence[tuple[str, str, dict, Any]], plant:
                                 duration=simulation["duration"], dt=simulation["dt"],
                                 controller_dt=simulation["controller_dt"], name=f"{label}/{road.name}")
                  for label, _, _, controller in references]
-        results = simulate(cases, engine=simulation["engine"])
+        results = simulate(cases, engine=simulation["engine"], jit=simulation.get("jit", False))
         for (label, *_), outcome in zip(references, results, strict=True):
             try:
                 metrics[label][road.name] = ride_metrics(outcome)
