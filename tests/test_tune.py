@@ -329,7 +329,10 @@ def test_shipped_tune_files_are_valid(path):
     labels = [entry if isinstance(entry, str) else entry.label or entry.name for entry in config.references]
     objectives = parse_objectives(config.objectives, labels)
     parse_constraints(config.constraints, labels)
-    assert all(o.reference == BEST_CAUSAL for o in objectives)  # issue 14: against the best causal law
+    # issue 14: comfort is tuned against the best causal law (an objective may also target the paper's
+    # own comparison, e.g. the 6-axle refinement's worst absorbed power against PDD, issue 8)
+    assert objectives[0].reference == BEST_CAUSAL
+    assert all(o.reference in (BEST_CAUSAL, "PDD") for o in objectives)
     assert parameters and config.validation_roads  # held-out roads are declared
     tuning = {road.name for road in config.roads}
     assert not tuning & {road.name for road in config.validation_roads}
