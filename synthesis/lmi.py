@@ -557,7 +557,14 @@ def _lmi_constraints(d: PlantPartition, v: _Vars, formulation: str,
         wy = [j for j in range(nw) if np.any(B1[:, j])]
         zx = [i for i in range(nz) if np.any(C1[i, :])]
         dh_zero = isinstance(Dh, np.ndarray) and not np.any(Dh)
-        if isinstance(g, Real) and g > strictness:
+        # Only with Dhat = 0 and D11 = 0 (Dcl = 0). The eliminations below with Dhat free or
+        # D11 != 0 are as exact, but the margin solve's optimum is a face (the coupling margin
+        # does not fix Ahat, Bhat, Chat, Dhat), and the interior-point method returns another
+        # point of it for another formulation: another K at the same gamma and margin. The
+        # semi-active loop tells those apart (the tuned direct quarter car lost 6-8 % RMS
+        # acceleration on reproduce's roads with them), and the shipped Dk-free designs were
+        # recorded with the unreduced LMIs.
+        if isinstance(g, Real) and g > strictness and dh_zero and not np.any(D11):
             # A fixed level (margin solves): a w column of LY whose entries below the Y rows
             # are constant with Dcl's column 0 (B_Y = B1 there: any column when Dhat = 0,
             # a column with D21 = 0 -- a road input -- when Dhat is free) and a z row of LX

@@ -85,11 +85,14 @@ def test_a_stable_quarter_car_controller_takes_no_retry():
     assert np.all(np.asarray(design.K.D) == 0.0)
 
 
-def test_free_feedthrough_margin_lmi_drops_road_columns_and_travel_rows_exactly():
-    """With Dk free, the w columns with D21 = 0 and the z rows with D12 = 0 of the margin LMI have
-    exact Schur complements (synthesis.lmi._lmi_constraints): smaller cones, and the solution
-    still satisfies the full (2n + nw + nz) bounded-real LMI -- checked on the values, with the
-    closed-form Ahat -- and its closed loop meets the level (AB13DD)."""
+def test_free_feedthrough_margin_lmi_keeps_its_full_form():
+    """With Dk free the margin LMI keeps its (n + nw + nz) blocks, although the road columns
+    (D21 = 0) and the travel rows (D12 = 0) have exact Schur complements: the margin solve's
+    optimum is a face, the interior-point method returns another point of it -- another K at the
+    same gamma -- for another formulation, and the shipped Dk-free designs were recorded with the
+    full form (the tuned direct quarter car lost 6-8 % RMS acceleration on reproduce's roads with
+    the reduced one; issue 8). The solution still satisfies the level: checked on the values, with
+    the closed-form Ahat, and on the closed loop (AB13DD)."""
     from synthesis import lmi as L
     from synthesis.design import build_generalized_plant, load_design, shipped_design
     from synthesis.gamma_iteration import riccati_gamma_opt
@@ -106,10 +109,7 @@ def test_free_feedthrough_margin_lmi_drops_road_columns_and_travel_rows_exactly(
     finally:
         L._FEEDTHROUGH.reset(token)
     n, nw, nz = d0.n, d0.nw, d0.nz
-    roads = int(np.sum(~np.any(d0.D21, axis=0)))
-    no_force = int(np.sum(~np.any(d0.D12, axis=1)))
-    assert roads >= 1 and no_force >= 1
-    assert sol.stats.psd_sizes[:2] == (n + nw - roads + nz, n + nw + nz - no_force)
+    assert sol.stats.psd_sizes[:2] == (n + nw + nz, n + nw + nz)
     assert np.any(sol.Dhat != 0)
     assert sol.lmi_max_eig <= 1e-6 * level
     assert L._loop_meets_level(d0, sol, level)
