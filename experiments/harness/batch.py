@@ -626,6 +626,7 @@ class _RoadCache:
     def __init__(self) -> None:
         self._roads: OrderedDict[Hashable, np.ndarray] = OrderedDict()
         self._pending: dict[Hashable, Future] = {}
+        self._entries = 0  # float64 entries of the roads held
         self._lock = threading.Lock()
 
     def roads(self, wanted: dict[Hashable, int], sample: Callable[[int], np.ndarray],
@@ -656,9 +657,11 @@ class _RoadCache:
             for (key, future), road in zip(mine.items(), sampled):
                 del self._pending[key]
                 future.set_result(road)
+                if key not in self._roads:
+                    self._entries += road.size
                 self._roads[key] = found[key] = road
-            while len(self._roads) > len(mine) and sum(r.size for r in self._roads.values()) > _MAX_ROAD_ENTRIES:
-                self._roads.popitem(last=False)
+            while len(self._roads) > len(mine) and self._entries > _MAX_ROAD_ENTRIES:
+                self._entries -= self._roads.popitem(last=False)[1].size
         found.update({key: future.result() for key, future in waiting.items()})
         return found
 

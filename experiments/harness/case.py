@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -201,12 +202,12 @@ class SimulationCase:
         elif not isinstance(self.name, str) or not self.name:
             raise ValueError(f"name must be a non-empty string, got {self.name!r}")
 
-    @property
+    @functools.cached_property  # read per case many times by the batch path (a frozen case: computed once)
     def n_steps(self) -> int:
         """Number of integration steps; the result has ``n_steps + 1`` samples (t = 0 ... duration)."""
         return _whole_steps("duration", self.duration, self.dt)
 
-    @property
+    @functools.cached_property
     def steps_per_sample(self) -> int:
         """Integration steps per controller sample (1 if ``controller_dt`` is None)."""
         return 1 if self.controller_dt is None else _whole_steps("controller_dt", self.controller_dt, self.dt)
