@@ -89,8 +89,8 @@ def test_switch_metrics_skip_steps_whose_coefficient_repeats(monkeypatch, bandwi
     flags = []
     original = batch.MetricStream.step
     monkeypatch.setattr(batch.MetricStream, "step",
-                        lambda self, *args, repeated=False: flags.append(repeated) or original(self, *args,
-                                                                                              repeated=repeated))
+                        lambda self, *args, repeated=False, **options: flags.append(repeated)
+                        or original(self, *args, repeated=repeated, **options))
     batch._FUNCTIONS.clear()
     simulate_metrics(case, jit=False)
     batch._FUNCTIONS.clear()

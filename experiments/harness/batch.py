@@ -148,7 +148,7 @@ class MetricStream:
         return ca.mtimes(loop.C[rows, :], x) + ca.mtimes(loop.D_r[rows, :], road) + ca.mtimes(loop.D_u[rows, :], force)
 
     def step(self, acc: Any, k: Any, x: Any, c: Any, added: Any, road: Any, previous: Any, *,
-             repeated: bool = False) -> Any:
+             repeated: bool = False, may_start: bool = True) -> Any:
         """Accumulators after sample ``k`` (state ``x``, coefficient ``c`` over the step, added force,
         road at ``t_k``, coefficient of the step before).
 
@@ -156,7 +156,8 @@ class MetricStream:
         gate and the total variation are left as they are, which is what their updates would give
         (the gate has already seen ``c``: its extremes contain it, and it cannot switch on a value
         it did not switch on; the variation would add ``|c - previous| = 0``). A third of the
-        metric instructions of such a step are saved.
+        metric instructions of such a step are saved. ``may_start`` False: ``k`` is known to be > 0
+        (a period's later steps), so the first-sample terms are left out.
 
         Masks are arithmetic (0/1 weights), not ``if_else``: every instruction here runs
         ``n_steps`` times per case, and the metrics would otherwise cost more than the loop.
@@ -164,10 +165,14 @@ class MetricStream:
         get = {name: acc[piece] for name, piece in self.slices.items()}
         dt, rows = self.dt, self.rows
         last, window, inverse_load = self.symbols["last"], self.symbols["window"], self.symbols["inverse_load"]
-        valid, first, final = k <= last, k == 0, k == last
-        # trapezoid weights over the record and over the paper's final window (0 past the end)
-        weight = valid * (1.0 - 0.5 * first - 0.5 * final)
-        window_weight = (k >= window) * valid * (1.0 - 0.5 * (k == window) - 0.5 * final)
+        valid, final = k <= last, k == last
+        first = (k == 0) if may_start else 0.0
+        # trapezoid weights over the record and over the paper's final window (0 past the end); k = 0,
+        # k = last and k = window are valid samples (window <= last), so a weight is a mask minus its
+        # halved ends (exact: all terms are 0, 1/2 or 1)
+        half_final = 0.5 * final
+        weight = valid - half_final if not may_start else valid - 0.5 * first - half_final
+        window_weight = (k >= window) * valid - 0.5 * (k == window) - half_final
         v_def = ca.mtimes(self.loop.C_v, x)
         force = c * v_def if added is None else c * v_def + added
         accel = self._outputs([rows["accel"]], x, road, force)
@@ -186,14 +191,19 @@ class MetricStream:
         new["q_sum"] = get["q_sum"] + weight * ca.vertcat(*q)
         new["z_ap"], new["z_wk"] = z_ap, z_wk
         # running absorbed power AP(t_k) = (1/t_k) int_0^t_k p (cumulative trapezoid), AP(0) = p(0)
-        integral = (1.0 - first) * (get["integral"] + 0.5 * dt * (get["p_prev"] + power))
-        running = ca.if_else(first, power, integral / ca.fmax(k * dt, dt))
+        integral = get["integral"] + 0.5 * dt * (get["p_prev"] + power)
+        if may_start:
+            integral = (1.0 - first) * integral
+            running = ca.if_else(first, power, integral / ca.fmax(k * dt, dt))
+        else:
+            running = integral / (k * dt)  # k >= 1
         new["integral"], new["p_prev"] = integral, power
         new["window_sum"] = get["window_sum"] + window_weight * running
         new["max_travel"] = ca.fmax(get["max_travel"], valid * ca.mmax(ca.fabs(travel)))
         if repeated:
             return ca.vertcat(*(new[name] for name in self.slices))
-        new["variation"] = get["variation"] + valid * (1.0 - first) * ca.sum1(ca.fabs(c - previous))
+        change = ca.sum1(ca.fabs(c - previous))
+        new["variation"] = get["variation"] + (valid * (1.0 - first) * change if may_start else valid * change)
         # the hysteresis gate of count_switches, per corner; low/high start at +-inf (initial_accumulators)
         # and only matter while the direction is 0; past the end only the (masked) count matters
         thr, direction, extreme = self.threshold, get["direction"], get["extreme"]

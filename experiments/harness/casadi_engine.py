@@ -187,7 +187,7 @@ def _build_period(case: SimulationCase, loop: LoopModel, kind: Any = ca.SX, *, d
             # the metrics that only see c changing (switch gate, total variation) need no update
             repeated = i > 0 and _same_expression(c, previous)
             accumulators = stream.step(accumulators, k0 + i, x, c, step.added_force, road[i], previous,
-                                       repeated=repeated)
+                                       repeated=repeated, may_start=i == 0)  # k0 >= 0: only i = 0 can be k = 0
         r_mid = 0.5 * (road[i] + road[i + 1])
         k1x, k1c = derivative(CASADI, loop, x, xc, road[i], c, added, commanded)
         k2x, k2c = derivative(CASADI, loop, x + 0.5 * dt * k1x, xc + 0.5 * dt * k1c, r_mid, c, added, commanded)
