@@ -65,6 +65,8 @@ _LOOP_FIELDS = ("A", "B_r", "B_u", "C", "D_r", "D_u", "C_v", "K_A", "K_B", "W_x"
 #: Road samples of one sub-batch held at once [float64 entries, ~64 MB]; bounds memory.
 _MAX_ROAD_ENTRIES = 8 * 1024 * 1024
 _CACHE_SIZE = 16
+#: Lane-kernel jobs per thread a group is cut into (with ``threads > 1``; see :func:`_batches`).
+_JOBS_PER_THREAD = 4
 _FUNCTIONS: OrderedDict[Hashable, Any] = OrderedDict()
 
 
@@ -613,15 +615,17 @@ def simulate_metrics(cases: SimulationCase | Sequence[SimulationCase], *, thread
 def _batches(cases: Sequence[SimulationCase], members: list[int], batch_size: int | None,
              threads: int, lanes: int | None = None) -> list[list[int]]:
     """Sub-batches of a group: ``batch_size`` cases, or as many as keep their roads under the memory
-    bound; with ``lanes`` (concurrent lane-kernel jobs) also at most an equal share per thread, in
-    whole lane groups, so that the threads have work of similar size."""
+    bound; with ``lanes`` (concurrent lane-kernel jobs) also at most a :data:`_JOBS_PER_THREAD`-th of
+    an equal share per thread, in whole lane groups: the threads get work of similar size, and the
+    Python part of a job (its inputs, its metrics; it holds the GIL) overlaps another job's C call
+    instead of every thread doing its Python part at the same time."""
     if batch_size is None:
         case = cases[members[0]]
         per_case = (case.n_steps + 1) * case.plant.n_corners * 2
         if lanes is None:
             batch_size = max(4 * threads, _MAX_ROAD_ENTRIES // per_case)
         else:
-            share = lanes * -(-len(members) // (threads * lanes))
+            share = lanes * -(-len(members) // (threads * _JOBS_PER_THREAD * lanes))
             batch_size = max(lanes, min(share, _MAX_ROAD_ENTRIES // per_case // threads // lanes * lanes))
     return [members[i:i + batch_size] for i in range(0, len(members), batch_size)]
 
