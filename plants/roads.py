@@ -332,12 +332,16 @@ def _sum_of_sinusoids(distance: np.ndarray, frequencies: np.ndarray, amplitudes:
                       shared_steps: list[float] | None = None) -> np.ndarray:
     """``Re sum_k amplitudes_k exp(i 2 pi frequencies_k s)`` for every ``s`` (any shape).
 
-    Uniformly spaced samples (every time grid the harness uses) are summed
-    by angle addition: the grid is cut into blocks, the phase at each block
-    start and the phase increments inside a block are computed exactly, and
-    one complex matrix product combines them (about 50x faster than
-    evaluating a cosine per sample and sinusoid). Other samples are summed
-    directly in chunks. Both bound memory to ~``_CHUNK_ENTRIES`` entries.
+    Uniformly spaced samples (every time grid the harness uses) with many
+    uniformly spaced frequencies (ISO 8608 bins; :func:`_chirp_applies`) are
+    summed by the chirp z-transform (:func:`_sum_chirp`; the columns of a 2-D
+    ``distance`` on one time grid share its chirp through ``shared_steps``).
+    Other uniform grids are summed by angle addition: the grid is cut into
+    blocks, the phase at each block start and the phase increments inside a
+    block are computed exactly, and one complex matrix product combines them
+    (about 50x faster than evaluating a cosine per sample and sinusoid).
+    Other samples are summed directly in chunks. The last two bound memory to
+    ~``_CHUNK_ENTRIES`` entries, the chirp to a few arrays of the grid's size.
     """
     s = np.asarray(distance, dtype=float)
     if s.ndim == 2:

@@ -126,6 +126,7 @@ def run(repeats: int = 3, batch_size: int = 256, print_fn: Callable[[str], None]
              f"{1 / CONTROLLER_DT:g} Hz, ISO 8608 class C road at 10 m/s; best of {repeats + 1} runs")
     print_fn(f"  road sampling (plants.roads, included in harness times): "
              f"{_time(lambda: road_samples(case), repeats)[0].best * 1e3:.1f} ms")
+    road_sampling(car, MultiAxleVehicle.paper_six_axle(), case.time(), repeats=repeats, print_fn=print_fn)
 
     peer = python_control_add_loop(car, damper, DT, case.steps_per_sample)
     inputs = np.vstack([road[:, 0], np.append(road[1:, 0], road[-1, 0])])
@@ -178,6 +179,47 @@ def run(repeats: int = 3, batch_size: int = 256, print_fn: Callable[[str], None]
                                print_fn=print_fn)
     print_fn(f"overall: {'PASS' if passed else 'FAIL'}")
     return passed
+
+
+def road_sampling(car: QuarterCar, vehicle: MultiAxleVehicle, t: np.ndarray, *, repeats: int = 2,
+                  print_fn: Callable[[str], None] = print) -> None:
+    """CPU time of sampling a Monte-Carlo study's road (ISO 8608 class C, 130 m, 367 sinusoids, 5 s at
+    10 kHz) under the quarter car and the 6-axle vehicle's twelve wheels: the chirp z-transform (the
+    default from ``plants.roads._CHIRP_MIN_SINUSOIDS`` sinusoids, its chirp computed afresh each time as
+    for a study's random speeds) against angle addition (the peer, the method before it), and their
+    largest difference relative to the road's RMS. BLAS runs one thread, as in the batch path."""
+    from threadpoolctl import threadpool_limits
+
+    from plants import roads
+
+    road = ISO8608Road(road_class="C", length=130.0, speed=17.0, seed=3, right_track="independent")
+    for plant in (car, vehicle):
+        def chirp():
+            roads._chirp.cache_clear()
+            return road.wheel_displacements(plant, t)
+
+        def angle_addition():
+            threshold = roads._CHIRP_MIN_SINUSOIDS
+            roads._CHIRP_MIN_SINUSOIDS = 10 ** 9  # this call only: every column by angle addition
+            try:
+                return road.wheel_displacements(plant, t)
+            finally:
+                roads._CHIRP_MIN_SINUSOIDS = threshold
+
+        times = {}
+        for label, function in (("chirp", chirp), ("angle", angle_addition)):
+            best, value = np.inf, None
+            with threadpool_limits(limits=1, user_api="blas"):
+                for _ in range(max(1, repeats)):
+                    start = time.process_time()
+                    value = function()
+                    best = min(best, time.process_time() - start)
+            times[label] = (best, value)
+        difference = np.max(np.abs(times["chirp"][1] - times["angle"][1])) / road.rms
+        print_fn(f"  ISO road of a study ({road.frequencies.size} sinusoids) under the {plant.name} "
+                 f"({plant.n_corners} wheels), CPU ms: chirp z-transform {times['chirp'][0] * 1e3:.1f}, angle "
+                 f"addition {times['angle'][0] * 1e3:.1f} ({times['angle'][0] / times['chirp'][0]:.1f}x); "
+                 f"max difference {difference:.1e} of the RMS")
 
 
 def main(args) -> bool:
