@@ -65,6 +65,8 @@ _LOOP_FIELDS = ("A", "B_r", "B_u", "C", "D_r", "D_u", "C_v", "K_A", "K_B", "W_x"
 #: Road samples of one sub-batch held at once [float64 entries, ~64 MB]; bounds memory.
 _MAX_ROAD_ENTRIES = 8 * 1024 * 1024
 _CACHE_SIZE = 16
+#: Lane-kernel jobs per thread a group is cut into (with ``threads > 1``; see :func:`_batches`).
+_JOBS_PER_THREAD = 4
 _FUNCTIONS: OrderedDict[Hashable, Any] = OrderedDict()
 
 
@@ -148,7 +150,7 @@ class MetricStream:
         return ca.mtimes(loop.C[rows, :], x) + ca.mtimes(loop.D_r[rows, :], road) + ca.mtimes(loop.D_u[rows, :], force)
 
     def step(self, acc: Any, k: Any, x: Any, c: Any, added: Any, road: Any, previous: Any, *,
-             repeated: bool = False) -> Any:
+             repeated: bool = False, may_start: bool = True) -> Any:
         """Accumulators after sample ``k`` (state ``x``, coefficient ``c`` over the step, added force,
         road at ``t_k``, coefficient of the step before).
 
@@ -156,7 +158,8 @@ class MetricStream:
         gate and the total variation are left as they are, which is what their updates would give
         (the gate has already seen ``c``: its extremes contain it, and it cannot switch on a value
         it did not switch on; the variation would add ``|c - previous| = 0``). A third of the
-        metric instructions of such a step are saved.
+        metric instructions of such a step are saved. ``may_start`` False: ``k`` is known to be > 0
+        (a period's later steps), so the first-sample terms are left out.
 
         Masks are arithmetic (0/1 weights), not ``if_else``: every instruction here runs
         ``n_steps`` times per case, and the metrics would otherwise cost more than the loop.
@@ -164,10 +167,14 @@ class MetricStream:
         get = {name: acc[piece] for name, piece in self.slices.items()}
         dt, rows = self.dt, self.rows
         last, window, inverse_load = self.symbols["last"], self.symbols["window"], self.symbols["inverse_load"]
-        valid, first, final = k <= last, k == 0, k == last
-        # trapezoid weights over the record and over the paper's final window (0 past the end)
-        weight = valid * (1.0 - 0.5 * first - 0.5 * final)
-        window_weight = (k >= window) * valid * (1.0 - 0.5 * (k == window) - 0.5 * final)
+        valid, final = k <= last, k == last
+        first = (k == 0) if may_start else 0.0
+        # trapezoid weights over the record and over the paper's final window (0 past the end); k = 0,
+        # k = last and k = window are valid samples (window <= last), so a weight is a mask minus its
+        # halved ends (exact: all terms are 0, 1/2 or 1)
+        half_final = 0.5 * final
+        weight = valid - half_final if not may_start else valid - 0.5 * first - half_final
+        window_weight = (k >= window) * valid - 0.5 * (k == window) - half_final
         v_def = ca.mtimes(self.loop.C_v, x)
         force = c * v_def if added is None else c * v_def + added
         accel = self._outputs([rows["accel"]], x, road, force)
@@ -186,14 +193,19 @@ class MetricStream:
         new["q_sum"] = get["q_sum"] + weight * ca.vertcat(*q)
         new["z_ap"], new["z_wk"] = z_ap, z_wk
         # running absorbed power AP(t_k) = (1/t_k) int_0^t_k p (cumulative trapezoid), AP(0) = p(0)
-        integral = (1.0 - first) * (get["integral"] + 0.5 * dt * (get["p_prev"] + power))
-        running = ca.if_else(first, power, integral / ca.fmax(k * dt, dt))
+        integral = get["integral"] + 0.5 * dt * (get["p_prev"] + power)
+        if may_start:
+            integral = (1.0 - first) * integral
+            running = ca.if_else(first, power, integral / ca.fmax(k * dt, dt))
+        else:
+            running = integral / (k * dt)  # k >= 1
         new["integral"], new["p_prev"] = integral, power
         new["window_sum"] = get["window_sum"] + window_weight * running
         new["max_travel"] = ca.fmax(get["max_travel"], valid * ca.mmax(ca.fabs(travel)))
         if repeated:
             return ca.vertcat(*(new[name] for name in self.slices))
-        new["variation"] = get["variation"] + valid * (1.0 - first) * ca.sum1(ca.fabs(c - previous))
+        change = ca.sum1(ca.fabs(c - previous))
+        new["variation"] = get["variation"] + (valid * (1.0 - first) * change if may_start else valid * change)
         # the hysteresis gate of count_switches, per corner; low/high start at +-inf (initial_accumulators)
         # and only matter while the direction is 0; past the end only the (masked) count matters
         thr, direction, extreme = self.threshold, get["direction"], get["extreme"]
@@ -603,15 +615,17 @@ def simulate_metrics(cases: SimulationCase | Sequence[SimulationCase], *, thread
 def _batches(cases: Sequence[SimulationCase], members: list[int], batch_size: int | None,
              threads: int, lanes: int | None = None) -> list[list[int]]:
     """Sub-batches of a group: ``batch_size`` cases, or as many as keep their roads under the memory
-    bound; with ``lanes`` (concurrent lane-kernel jobs) also at most an equal share per thread, in
-    whole lane groups, so that the threads have work of similar size."""
+    bound; with ``lanes`` (concurrent lane-kernel jobs) also at most a :data:`_JOBS_PER_THREAD`-th of
+    an equal share per thread, in whole lane groups: the threads get work of similar size, and the
+    Python part of a job (its inputs, its metrics; it holds the GIL) overlaps another job's C call
+    instead of every thread doing its Python part at the same time."""
     if batch_size is None:
         case = cases[members[0]]
         per_case = (case.n_steps + 1) * case.plant.n_corners * 2
         if lanes is None:
             batch_size = max(4 * threads, _MAX_ROAD_ENTRIES // per_case)
         else:
-            share = lanes * -(-len(members) // (threads * lanes))
+            share = lanes * -(-len(members) // (threads * _JOBS_PER_THREAD * lanes))
             batch_size = max(lanes, min(share, _MAX_ROAD_ENTRIES // per_case // threads // lanes * lanes))
     return [members[i:i + batch_size] for i in range(0, len(members), batch_size)]
 
@@ -626,6 +640,7 @@ class _RoadCache:
     def __init__(self) -> None:
         self._roads: OrderedDict[Hashable, np.ndarray] = OrderedDict()
         self._pending: dict[Hashable, Future] = {}
+        self._entries = 0  # float64 entries of the roads held
         self._lock = threading.Lock()
 
     def roads(self, wanted: dict[Hashable, int], sample: Callable[[int], np.ndarray],
@@ -656,9 +671,11 @@ class _RoadCache:
             for (key, future), road in zip(mine.items(), sampled):
                 del self._pending[key]
                 future.set_result(road)
+                if key not in self._roads:
+                    self._entries += road.size
                 self._roads[key] = found[key] = road
-            while len(self._roads) > len(mine) and sum(r.size for r in self._roads.values()) > _MAX_ROAD_ENTRIES:
-                self._roads.popitem(last=False)
+            while len(self._roads) > len(mine) and self._entries > _MAX_ROAD_ENTRIES:
+                self._entries -= self._roads.popitem(last=False)[1].size
         found.update({key: future.result() for key, future in waiting.items()})
         return found
 
