@@ -450,6 +450,37 @@ def nlp_cache_directory() -> "Path":
     return (Path(root) if root else Path.home() / ".cache" / "semiactive") / "nlp"
 
 
+def compiled_library(source: str, name: str, compiler: str, *, what: str) -> "Path":
+    """Compile the C file ``source`` into a shared library once, cached by its content.
+
+    The library is ``nlp_cache_directory() / f"{name}_{hash}.so"`` (SHA-256 of
+    the source), written to a temporary name and renamed, so concurrent
+    processes never load a half-written file. ``what`` names the code in the
+    error message. Raises RuntimeError (with the compiler's message) if the
+    compilation fails.
+    """
+    import hashlib
+    import os
+    import subprocess
+
+    code = open(source, "rb").read()
+    digest = hashlib.sha256(code).hexdigest()[:24]
+    directory = nlp_cache_directory()
+    directory.mkdir(parents=True, exist_ok=True)
+    library = directory / f"{name}_{digest}.so"
+    if not library.exists():
+        temporary = directory / f".{library.name}.{os.getpid()}.tmp"
+        try:
+            subprocess.run([compiler, "-O1", "-shared", "-fPIC", "-o", str(temporary), source, "-lm"],
+                           check=True, capture_output=True)
+        except subprocess.CalledProcessError as error:
+            temporary.unlink(missing_ok=True)
+            raise RuntimeError(f"compiling {what} failed ({compiler}): "
+                               f"{error.stderr.decode(errors='replace')[:500]}") from None
+        os.replace(temporary, library)
+    return library
+
+
 def compiled_nlpsol(name: str, nlp: dict, options: dict) -> Any:
     """``casadi.nlpsol(name, "ipopt", ...)`` with the NLP's functions compiled to C and cached on disk.
 
@@ -460,10 +491,8 @@ def compiled_nlpsol(name: str, nlp: dict, options: dict) -> Any:
     next time. Without a C compiler on PATH, or with ``SEMIACTIVE_NO_JIT=1``,
     the plain (interpreted) solver is returned.
     """
-    import hashlib
     import os
     import shutil
-    import subprocess
     import tempfile
 
     import casadi as ca
@@ -479,14 +508,5 @@ def compiled_nlpsol(name: str, nlp: dict, options: dict) -> Any:
             source = plain.generate_dependencies(f"{name}.c")
         finally:
             os.chdir(cwd)
-        code = open(os.path.join(folder, source), "rb").read()
-        digest = hashlib.sha256(code).hexdigest()[:24]
-        directory = nlp_cache_directory()
-        directory.mkdir(parents=True, exist_ok=True)
-        library = directory / f"{name}_{digest}.so"
-        if not library.exists():
-            temporary = directory / f".{library.name}.{os.getpid()}.tmp"
-            subprocess.run([compiler, "-O1", "-shared", "-fPIC", "-o", str(temporary),
-                            os.path.join(folder, source), "-lm"], check=True, capture_output=True)
-            os.replace(temporary, library)
+        library = compiled_library(os.path.join(folder, source), name, compiler, what="the NLP")
     return ca.nlpsol(name, "ipopt", str(library), options)

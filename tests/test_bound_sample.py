@@ -214,3 +214,36 @@ def test_report_says_when_the_solve_stopped_at_its_budget():
                        [ScenarioBound("six_axle", "road", result, {"PDD": run.metrics}, b"", frozenset({"PDD"}))])
     text = "\n".join(section.texts)
     assert "budget reached" in text and "not a local optimum" in text and "Maximum_Iterations_Exceeded" in text
+
+
+def test_compiled_sample_functions_are_cached_and_equal_the_interpreted_ones(tmp_path, monkeypatch):
+    """The C-compiled sample functions (controllers.ride_ocp.compiled_library: one library per
+    source hash in the cache folder) evaluate like CasADi's interpreted SX functions; a failing
+    compiler is reported with what was being compiled, and no half-written library is left."""
+    import shutil
+
+    if shutil.which("gcc") is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("SEMIACTIVE_CACHE_DIR", str(tmp_path))
+    monkeypatch.delenv("SEMIACTIVE_NO_JIT", raising=False)
+    monkeypatch.setenv("CC", "gcc")
+    model = RideModel.build(QuarterCar.paper(), "rms_accel")
+    plain = build_sample_functions(model, 10, 1e-4, 40_000.0, compile=False)
+    compiled = build_sample_functions(model, 10, 1e-4, 40_000.0, compile=True)
+    libraries = list((tmp_path / "nlp").glob("*.so"))
+    assert compiled.compiled and [str(p) for p in libraries] == [compiled.library]
+    rng = np.random.default_rng(3)
+    args = [rng.normal(size=model.n_z) * 1e-2, rng.uniform(2, 40, model.n_corners),
+            rng.normal(size=(model.n_r, plain.n_p)) * 1e-2, rng.uniform(0.5, 2.0, model.n_z) * 1e-2,
+            rng.uniform(0.5, 2.0, model.H0.shape[0])]
+    for a, b in zip(plain.eval(*args), compiled.eval(*args), strict=True):
+        assert np.allclose(np.asarray(a), np.asarray(b), rtol=1e-12, atol=1e-15)
+    # a compiler that fails: a clear RuntimeError, nothing left behind (another name: not cached)
+    fake = tmp_path / "broken-cc"
+    fake.write_text("#!/bin/sh\necho 'broken compiler' >&2\nexit 1\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("CC", str(fake))
+    other = RideModel.build(QuarterCar.paper(), "absorbed_power")
+    with pytest.raises(RuntimeError, match=r"compiling the bound's sample functions failed .*broken compiler"):
+        build_sample_functions(other, 10, 1e-4, 40_000.0, compile=True)
+    assert not list((tmp_path / "nlp").glob(".*.tmp"))

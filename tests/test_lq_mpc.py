@@ -86,3 +86,26 @@ def test_mpc_with_preview_through_the_registry(monkeypatch):
         controllers.build("mpc", {"prediction_step": 0.0015}, plant, damper)
     with pytest.raises(ValueError, match="max_iter"):
         controllers.build("mpc", {"max_iter": 0}, plant, damper)
+
+
+def test_compiled_nlpsol_compiles_once_into_the_cache(tmp_path, monkeypatch):
+    """controllers.ride_ocp.compiled_nlpsol: the NLP's C code is compiled into one library per source
+    hash in the cache folder and solves like IPOPT on the expressions (analytic minimum of a
+    separable quadratic: x = (1, -2))."""
+    import shutil
+
+    import casadi as ca
+
+    from controllers.ride_ocp import compiled_nlpsol
+
+    if shutil.which("gcc") is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("SEMIACTIVE_CACHE_DIR", str(tmp_path))
+    monkeypatch.delenv("SEMIACTIVE_NO_JIT", raising=False)
+    monkeypatch.setenv("CC", "gcc")
+    x = ca.SX.sym("x", 2)
+    options = {"ipopt": {"print_level": 0, "sb": "yes"}, "print_time": False}
+    for _ in range(2):  # the second build loads the cached library
+        solver = compiled_nlpsol("test_quadratic", {"x": x, "f": (x[0] - 1) ** 2 + (x[1] + 2) ** 2}, options)
+        assert np.allclose(np.asarray(solver(x0=[0.0, 0.0])["x"]).ravel(), [1.0, -2.0], atol=1e-8)
+    assert len(list((tmp_path / "nlp").glob("test_quadratic_*.so"))) == 1

@@ -23,10 +23,8 @@ so no derivative of the whole horizon is ever generated.
 
 from __future__ import annotations
 
-import hashlib
 import os
 import shutil
-import subprocess
 import tempfile
 from dataclasses import dataclass
 from typing import Any
@@ -118,30 +116,15 @@ def _compiled_library(functions: tuple[Any, ...], name: str, compiler: str) -> A
     """Generate the C code of ``functions`` in one file, compile it once, return the cached library path."""
     import casadi as ca
 
-    from controllers.ride_ocp import nlp_cache_directory
+    from controllers.ride_ocp import compiled_library
 
     with tempfile.TemporaryDirectory() as folder:
         generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         for function in functions:
             generator.add(function)
         generator.generate(folder + os.sep)
-        source = os.path.join(folder, f"{name}.c")
-        code = open(source, "rb").read()
-        digest = hashlib.sha256(code).hexdigest()[:24]
-        directory = nlp_cache_directory()
-        directory.mkdir(parents=True, exist_ok=True)
-        library = directory / f"{name}_{digest}.so"
-        if not library.exists():
-            temporary = directory / f".{library.name}.{os.getpid()}.tmp"
-            try:
-                subprocess.run([compiler, "-O1", "-shared", "-fPIC", "-o", str(temporary), source, "-lm"],
-                               check=True, capture_output=True)
-            except subprocess.CalledProcessError as error:
-                temporary.unlink(missing_ok=True)
-                raise RuntimeError(f"compiling the bound's sample functions failed: "
-                                   f"{error.stderr.decode(errors='replace')[:500]}") from None
-            os.replace(temporary, library)
-    return library
+        return compiled_library(os.path.join(folder, f"{name}.c"), name, compiler,
+                                what="the bound's sample functions")
 
 
 @dataclass(frozen=True)
