@@ -247,3 +247,30 @@ def test_compiled_sample_functions_are_cached_and_equal_the_interpreted_ones(tmp
     with pytest.raises(RuntimeError, match=r"compiling the bound's sample functions failed .*broken compiler"):
         build_sample_functions(other, 10, 1e-4, 40_000.0, compile=True)
     assert not list((tmp_path / "nlp").glob(".*.tmp"))
+
+
+def test_six_axle_iso_c_bound_experiment_is_reproduces_scenario():
+    """The shipped bound experiment for the ISO C coherent road is reproduce's scenario: the same road
+    heights (source: :func:`experiments.reproduce.scenarios`), the same vehicle model, the same grid."""
+    from pathlib import Path
+
+    from experiments.config import build_experiment, load_experiment
+    from experiments.reproduce import ReproduceSettings, scenarios
+
+    path = Path(__file__).resolve().parents[1] / "experiments" / "configs" / "six_axle_iso_c_bound.yaml"
+    config = load_experiment(path)
+    fast = config.model_copy(update={"controllers": [c for c in config.controllers if c.name != "hinf"]})
+    built = build_experiment(fast)
+    settings = ReproduceSettings()
+    scenario = next(s for s in scenarios(settings) if s.vehicle == "six_axle" and s.road_name == "iso8608_C_coherent")
+    t = np.linspace(0.0, settings.duration, 2001)
+    ours_road = np.asarray(built.roads[0].road.wheel_displacements(built.vehicles[0].plant, t))
+    assert np.ptp(ours_road) > 0.01  # both tracks under every wheel, not a flat stretch
+    assert np.array_equal(ours_road, np.asarray(scenario.road.wheel_displacements(scenario.plant, t)))
+    ours, theirs = built.vehicles[0].plant.linear_model(0.0), scenario.plant.linear_model(0.0)
+    assert np.array_equal(ours.A, theirs.A) and np.array_equal(ours.B, theirs.B)
+    simulation = config.simulation
+    assert (simulation.duration, simulation.dt, simulation.controller_dt) == (
+        settings.duration, settings.dt, settings.controller_dt)
+    assert {(c.name, c.params.get("design")) for c in config.controllers if c.name == "hinf"} == {
+        ("hinf", "six_axle"), ("hinf", "six_axle_tuned")}

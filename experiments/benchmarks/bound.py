@@ -65,6 +65,8 @@ def main(args: Any) -> bool:
     from plants import MultiAxleVehicle, QuarterCar, paper_figure5_road, paper_figure9_road
     from plants.damper import SemiActiveDamper
 
+    if getattr(args, "levers", False):
+        return levers(args)
     damper = SemiActiveDamper.paper()
     ok = _case("quarter car, Figure 5 stand-in",
                BoundProblem(QuarterCar.paper(), damper, paper_figure5_road(), duration=5.0,
@@ -76,3 +78,72 @@ def main(args: Any) -> bool:
     else:
         print("6-axle vehicle: skipped (pass --full; takes minutes)")
     return ok
+
+
+#: The 6-axle levers of ``bench bound --levers``: (road seconds, start, IPOPT overrides, windows).
+#: Starts: the passive car or the continuous skyhook at c_max (the best causal law on the Figure 9
+#: stand-in); windows: ``(window, keep)`` samples of :mod:`experiments.bound.windows`, else one NLP.
+LEVERS: tuple[tuple[float, str, dict, tuple[int, int] | None], ...] = (
+    (0.25, "passive", {"max_iter": 400}, None),
+    (0.25, "skyhook_cmax", {"max_iter": 400}, None),
+    (0.25, "passive", {"max_iter": 400, "mu_init": 0.1}, None),
+    (0.25, "passive", {"max_iter": 400, "mu_init": 1e-2}, None),
+    (0.25, "passive", {"max_iter": 400, "mu_init": 1e-4}, None),
+    (0.25, "passive", {"max_iter": 400, "mu_init": 1e-5}, None),
+    (0.25, "passive", {"max_iter": 400, "mu_strategy": "adaptive", "mu_oracle": "probing"}, None),
+    (0.25, "passive", {"max_iter": 400, "tol": 1e-6, "mu_init": 1e-4}, None),
+    (0.5, "passive", {"max_iter": 300}, None),
+    (0.5, "skyhook_cmax", {"max_iter": 200}, None),
+    (0.5, "passive", {"max_iter": 200}, (200, 125)),
+)
+
+
+def levers(args: Any) -> bool:
+    """The 6-axle IPOPT levers on the Figure 9 stand-in cut to 0.25 s and 0.5 s (:data:`LEVERS`).
+
+    Prints, per lever, IPOPT's status and iterations, the CPU time of the solve and the ride index
+    reached (passive = 1), so that the choices of :data:`experiments.bound.semiactive.VEHICLE_IPOPT`
+    and of the warm start can be re-checked. The sample functions are compiled (the library of the
+    full road is the same and cached). Returns True (a measurement, no target).
+    """
+    import controllers
+    from experiments.bound.compute import _causal_run
+    from experiments.bound.problem import BoundProblem
+    from experiments.bound.semiactive import solve_semiactive, stepper
+    from experiments.bound.windows import WindowPlan, solve_windowed
+    from plants import MultiAxleVehicle, paper_figure9_road
+    from plants.damper import SemiActiveDamper
+
+    damper, plant, road = SemiActiveDamper.paper(), MultiAxleVehicle.paper_six_axle(), paper_figure9_road()
+    laws = {"passive": ("passive", {"c": 5000.0}), "skyhook_cmax": ("skyhook_continuous", {"c_sky": damper.c_max})}
+    problems: dict[float, Any] = {}
+    print(f"6-axle levers on the Figure 9 stand-in; load average {os.getloadavg()[0]:.1f} (2 cores)")
+    for duration, start, overrides, windows in LEVERS:
+        if duration not in problems:
+            problem = BoundProblem(plant, damper, road, duration=duration, name=f"six_axle/paper_figure9_{duration:g}s")
+            stepper(problem, compile=True)
+            passive, _ = _causal_run(problem, "passive", controllers.build(*laws["passive"], plant, damper), None,
+                                     "casadi")
+            runs = {"passive": passive}
+            runs["skyhook_cmax"], _ = _causal_run(problem, "skyhook_cmax",
+                                                  controllers.build(*laws["skyhook_cmax"], plant, damper),
+                                                  passive.metrics["max_travel"], "casadi")
+            problems[duration] = (problem, passive.metrics["max_travel"], runs)
+            print(f"{duration:g} s road ({problem.n_samples} samples): travel limit "
+                  f"{1e3 * passive.metrics['max_travel']:.2f} mm; start ride index: "
+                  + ", ".join(f"{k} {r.metrics[problem.metric]:.4f}" for k, r in runs.items()))
+        problem, limit, runs = problems[duration]
+        cpu = _cpu_seconds()
+        if windows is None:
+            found = solve_semiactive(problem, {start: runs[start].damping}, limit, ipopt_options=overrides)
+        else:
+            s = stepper(problem)
+            found = solve_windowed(problem, start, s.rollout(runs[start].damping), limit,
+                                   WindowPlan(*windows, polish_options=overrides))
+        cpu = _cpu_seconds() - cpu
+        how = "one NLP" if windows is None else found.method
+        print(f"  {duration:g} s, from {start}, {overrides or 'shipped options'}, {how}: {found.status}, "
+              f"{found.iterations} iterations, {cpu:.1f} s CPU, ride index "
+              f"{problem.metric_of(found.rollout.mean_square):.5f}")
+    print(f"load average after: {os.getloadavg()[0]:.1f}")
+    return True

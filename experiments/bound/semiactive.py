@@ -98,6 +98,10 @@ class SemiActiveOptimum:
         Label of the trajectory the solve started from.
     attempts : tuple of (str, str, float)
         Every solve tried: (warm start, status, mean square).
+    method : str
+        How the schedule was found: ``"whole road"`` (one NLP) or a description of the
+        overlapping windows and the whole-road polish (:mod:`experiments.bound.windows`);
+        ``status`` and ``success`` are always those of the last whole-road IPOPT solve.
     """
 
     rollout: Rollout
@@ -108,6 +112,7 @@ class SemiActiveOptimum:
     seconds: float
     warm_start: str
     attempts: tuple[tuple[str, str, float], ...] = ()
+    method: str = "whole road"
 
     @property
     def converged(self) -> bool:
@@ -118,14 +123,16 @@ class SemiActiveOptimum:
 class _Stepper:
     """The per-sample functions of a problem, compiled once: roll-outs and the NLP share them."""
 
-    def __init__(self, problem: BoundProblem) -> None:
+    def __init__(self, problem: BoundProblem, compile: bool | None = None) -> None:
         from experiments.bound.sample_functions import build_sample_functions
 
         self.problem = problem
         model = problem.model
         m, h = problem.steps_per_sample, problem.dt
+        if compile is None:
+            compile = problem.n_samples >= JIT_MIN_SAMPLES
         self.functions = build_sample_functions(problem.unit_model, m, h, float(problem.damper.c_max),
-                                                compile=problem.n_samples >= JIT_MIN_SAMPLES)
+                                                compile=compile)
         segments, _ = model.sample_plan(m, h, float(problem.damper.c_max))
         coefficients = model.road_coefficients(problem.road_samples, m, h, segments)
         self.P = coefficients  # (n_r, N n_p)
@@ -134,30 +141,53 @@ class _Stepper:
         self.wy = problem.output_weights
 
     def rollout(self, c: np.ndarray) -> Rollout:
+        """Simulate the whole-road schedule ``c`` (N, n_corners) from rest."""
+        problem = self.problem
+        c = np.asarray(c, float).reshape(problem.n_samples, problem.model.n_corners)
+        return self.rollout_range(c, 0, np.zeros(problem.model.n_z))
+
+    def rollout_range(self, c: np.ndarray, first: int, z0: np.ndarray) -> Rollout:
+        """Simulate ``c`` (count, n_corners) over samples ``first .. first + count`` from state ``z0``.
+
+        ``mean_square`` is the cost of these samples divided by their duration.
+        """
         problem, model = self.problem, self.problem.model
-        N, n_p = problem.n_samples, self.functions.n_p
-        c = np.clip(np.asarray(c, float).reshape(N, model.n_corners), problem.damper.c_min, problem.damper.c_max)
-        z = np.zeros((N + 1, model.n_z))
+        n_p = self.functions.n_p
+        c = np.asarray(c, float).reshape(-1, model.n_corners)
+        count = c.shape[0]
+        if first < 0 or first + count > problem.n_samples:
+            raise ValueError(f"samples {first}..{first + count} outside the road's 0..{problem.n_samples}")
+        c = np.clip(c, problem.damper.c_min, problem.damper.c_max)
+        z = np.zeros((count + 1, model.n_z))
+        z[0] = z0
         ones = np.ones(model.n_z)
         total = 0.0
         # One sample at a time (z_k feeds z_{k+1}); the scaled functions with unit state scales.
-        for k in range(N):
-            z_next, cost = self.functions.eval(z[k], c[k] / C_SCALE, self.P[:, k * n_p:(k + 1) * n_p], ones,
+        for j in range(count):
+            k = first + j
+            z_next, cost = self.functions.eval(z[j], c[j] / C_SCALE, self.P[:, k * n_p:(k + 1) * n_p], ones,
                                                   self.wy)
-            z[k + 1] = np.asarray(z_next).ravel()
+            z[j + 1] = np.asarray(z_next).ravel()
             total += float(cost)
-        total /= problem.duration
+        total /= count * problem.controller_dt
+        road = self.sample_road[first + 1:first + count + 1]
         travel = np.abs(z[1:] @ model.C_def.T)
-        tire = np.abs(z[1:] @ model.C_tire.T + self.sample_road[1:] @ model.D_tire.T) / model.static_loads
+        tire = np.abs(z[1:] @ model.C_tire.T + road @ model.D_tire.T) / model.static_loads
         return Rollout(c=c, z=z, mean_square=total, max_travel=float(travel.max()),
                        max_tire_load=float(tire.max()))
 
 
-def stepper(problem: BoundProblem) -> _Stepper:
-    """The compiled sample map of ``problem`` (cached on the problem)."""
+def stepper(problem: BoundProblem, *, compile: bool | None = None) -> _Stepper:
+    """The compiled sample map of ``problem`` (cached on the problem).
+
+    ``compile``: compile the sample functions to C (None: when the problem has at least
+    :data:`JIT_MIN_SAMPLES` samples; the library is cached on disk per plant, so a short road
+    of a vehicle whose long-road library exists loads it in milliseconds). Only the first call
+    on a problem decides.
+    """
     cached = problem._cache.get("stepper")
     if cached is None:
-        cached = _Stepper(problem)
+        cached = _Stepper(problem, compile)
         problem._cache["stepper"] = cached
     return cached
 
@@ -221,19 +251,20 @@ def solve_semiactive(problem: BoundProblem, warm_starts: dict[str, np.ndarray], 
     return _solve_from(problem, s, label, rollouts[label], travel_limit, ipopt_options)
 
 
-def _linear_rows(problem: BoundProblem, s: _Stepper, scale_z: np.ndarray,
+def _linear_rows(problem: BoundProblem, s: _Stepper, first: int, N: int, scale_z: np.ndarray,
                  travel_limit: float) -> tuple[Any, np.ndarray, np.ndarray]:
-    """Travel (and tyre-load) rows in the NLP's variable layout with their bounds ``(A, lower, upper)``."""
+    """Travel (and tyre-load) rows of samples ``first + 1 .. first + N`` in the NLP's variable layout
+    with their bounds ``(A, lower, upper)``."""
     import scipy.sparse as sp
 
     model = problem.model
-    N, n_z, n_c = problem.n_samples, model.n_z, model.n_corners
+    n_z, n_c = model.n_z, model.n_corners
     n_w = n_z + n_c
     offsets = np.append(np.arange(1, N) * n_w, N * n_w)  # where zs_1 ... zs_N are
     blocks = [(model.C_def * scale_z / travel_limit, np.zeros((N, n_c)), 1.0)]
     if problem.tire_load_limit is not None:
         denominator = (model.static_loads * problem.tire_load_limit)[:, None]
-        road_term = (s.sample_road[1:] @ model.D_tire.T) / denominator.T  # (N, n_c)
+        road_term = (s.sample_road[first + 1:first + N + 1] @ model.D_tire.T) / denominator.T  # (N, n_c)
         blocks.append((model.C_tire * scale_z / denominator, road_term, 1.0))
     matrices, lower, upper = [], [], []
     for C, shift, bound in blocks:
@@ -246,60 +277,131 @@ def _linear_rows(problem: BoundProblem, s: _Stepper, scale_z: np.ndarray,
     return sp.vstack(matrices).tocsc(), np.concatenate(lower), np.concatenate(upper)
 
 
-def _solve_from(problem: BoundProblem, s: _Stepper, label: str, start: Rollout, travel_limit: float,
-                ipopt_options: dict[str, Any] | None) -> SemiActiveOptimum:
+@dataclass(frozen=True)
+class NlpSolution:
+    """IPOPT's answer on samples ``first .. first + count`` (scaled as the NLP was).
+
+    Attributes
+    ----------
+    c : ndarray, shape (count, n_corners)
+        Coefficients [N s/m].
+    x, lam_x : ndarray, shape (count (n_z + n_c) + n_z,)
+        Scaled primal variables and their bound multipliers (layout of
+        :class:`experiments.bound.sample_functions.NlpFunctions`).
+    lam_g : ndarray
+        Multipliers of the defects (n_z count) then of the limit rows (n_c count per limit).
+    objective : float
+        The NLP's objective times its scale: the cost summed over the samples.
+    status : str
+    success : bool
+    iterations : int
+    seconds : float
+        Wall time, building the NLP included [s].
+    """
+
+    c: np.ndarray
+    x: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+    objective: float
+    status: str
+    success: bool
+    iterations: int
+    seconds: float
+
+
+def state_scales(z: np.ndarray) -> np.ndarray:
+    """Per-state scales of the NLP: the range of each state on a trajectory ``z`` (K, n_z), floored."""
+    scale = np.maximum(np.max(np.abs(z), axis=0), 1e-6 * max(1.0, float(np.max(np.abs(z)))))
+    return np.maximum(scale, 1e-12)
+
+
+def solve_nlp(problem: BoundProblem, first: int, start: Rollout, travel_limit: float, options: dict[str, Any], *,
+              scale_z: np.ndarray, J_ref: float, lam_g0: np.ndarray | None = None,
+              lam_x0: np.ndarray | None = None) -> NlpSolution:
+    """IPOPT on samples ``first .. first + len(start.c)`` from the state ``start.z[0]`` (held fixed).
+
+    ``start`` gives the initial primal point; ``scale_z`` the state scales and ``J_ref``
+    the objective's (``f = sum of the samples' costs / J_ref``); ``lam_g0``/``lam_x0``
+    initial multipliers, used by IPOPT with ``warm_start_init_point``.
+    """
     import casadi as ca
 
     from experiments.bound.sample_functions import mapped_nlp_functions
 
     begin = time.perf_counter()
+    s = stepper(problem)
     model = problem.model
-    N, n_z, n_c = problem.n_samples, model.n_z, model.n_corners
+    N, n_z, n_c = len(start.c), model.n_z, model.n_corners
     n_w = n_z + n_c
-    scale_z = np.maximum(np.max(np.abs(start.z), axis=0), 1e-6 * max(1.0, float(np.max(np.abs(start.z)))))
-    scale_z = np.maximum(scale_z, 1e-12)
-    J_ref = max(start.mean_square, 1e-30) * problem.duration  # the NLP sums the samples' costs
-    A, lower, upper = _linear_rows(problem, s, scale_z, travel_limit)
-    nlp = mapped_nlp_functions(s.functions, N, s.P, scale_z, s.wy, J_ref, A)
+    n_p = s.functions.n_p
+    A, lower, upper = _linear_rows(problem, s, first, N, scale_z, travel_limit)
+    nlp = mapped_nlp_functions(s.functions, N, s.P[:, first * n_p:(first + N) * n_p], scale_z, s.wy, J_ref, A)
     lbx = np.full(N * n_w + n_z, -np.inf)
     ubx = np.full(N * n_w + n_z, np.inf)
-    lbx[:n_z] = ubx[:n_z] = 0.0  # static equilibrium at t = 0, as the harness starts
+    lbx[:n_z] = ubx[:n_z] = start.z[0] / scale_z  # the initial state (rest at t = 0, as the harness starts)
     for k in range(N):
         lbx[k * n_w + n_z:(k + 1) * n_w] = problem.damper.c_min / C_SCALE
         ubx[k * n_w + n_z:(k + 1) * n_w] = problem.damper.c_max / C_SCALE
     W0 = np.vstack([start.z[:N].T / scale_z[:, None], start.c.T / C_SCALE])  # (n_w, N)
     x0 = np.concatenate([W0.ravel(order="F"), start.z[N] / scale_z])
-    options = solver_options(problem, ipopt_options)
     solver = ca.nlpsol("semiactive_bound", "ipopt", {"x": nlp.x, "f": nlp.f, "g": nlp.g},
-                       {"ipopt": options, "print_time": False, "calc_lam_p": False, "no_nlp_grad": True, "grad_f": nlp.grad_f, "jac_g": nlp.jac_g,
-                        "hess_lag": nlp.hess_lag})
+                       {"ipopt": options, "print_time": False, "calc_lam_p": False, "no_nlp_grad": True,
+                        "grad_f": nlp.grad_f, "jac_g": nlp.jac_g, "hess_lag": nlp.hess_lag})
     n_defects = n_z * N
-    solution = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=np.concatenate([np.zeros(n_defects), lower]),
-                      ubg=np.concatenate([np.zeros(n_defects), upper]))
+    arguments = {"x0": x0, "lbx": lbx, "ubx": ubx, "lbg": np.concatenate([np.zeros(n_defects), lower]),
+                 "ubg": np.concatenate([np.zeros(n_defects), upper])}
+    if lam_g0 is not None:
+        arguments["lam_g0"] = lam_g0
+    if lam_x0 is not None:
+        arguments["lam_x0"] = lam_x0
+    solution = solver(**arguments)
     stats = solver.stats()
-    status = str(stats.get("return_status", "unknown"))
-    if status in INFEASIBLE_STATUSES:
-        limits = f"travel_limit={travel_limit:.6g} m"
-        if problem.tire_load_limit is not None:
-            limits += f", tire_load_limit={problem.tire_load_limit:.6g}"
-        raise BoundInfeasible(f"{limits}: no semi-active trajectory of {problem.name!r} meets the limit(s) "
-                              f"(IPOPT: {status}, started from {label}); raise the limit(s)")
-    W = np.asarray(solution["x"][:N * n_w]).reshape(N, n_w)
-    c_opt = W[:, n_z:] * C_SCALE
-    rollout = s.rollout(c_opt)
+    x = np.asarray(solution["x"]).ravel()
+    W = x[:N * n_w].reshape(N, n_w)
+    return NlpSolution(c=W[:, n_z:] * C_SCALE, x=x, lam_x=np.asarray(solution["lam_x"]).ravel(),
+                       lam_g=np.asarray(solution["lam_g"]).ravel(), objective=float(solution["f"]) * J_ref,
+                       status=str(stats.get("return_status", "unknown")), success=bool(stats.get("success", False)),
+                       iterations=int(stats.get("iter_count", -1)), seconds=time.perf_counter() - begin)
+
+
+def _limits_text(problem: BoundProblem, travel_limit: float) -> str:
+    limits = f"travel_limit={travel_limit:.6g} m"
+    if problem.tire_load_limit is not None:
+        limits += f", tire_load_limit={problem.tire_load_limit:.6g}"
+    return limits
+
+
+def checked_optimum(problem: BoundProblem, solution: NlpSolution, label: str, travel_limit: float, *,
+                    iterations: int | None = None, seconds: float | None = None,
+                    method: str = "whole road") -> SemiActiveOptimum:
+    """Re-simulate IPOPT's schedule on the whole road and check the limits (else :class:`BoundInfeasible`)."""
+    if solution.status in INFEASIBLE_STATUSES:
+        raise BoundInfeasible(f"{_limits_text(problem, travel_limit)}: no semi-active trajectory of "
+                              f"{problem.name!r} meets the limit(s) (IPOPT: {solution.status}, started from "
+                              f"{label}); raise the limit(s)")
+    rollout = stepper(problem).rollout(solution.c)
     violated = rollout.max_travel > travel_limit * (1 + LIMIT_RTOL) or (
         problem.tire_load_limit is not None and rollout.max_tire_load > problem.tire_load_limit * (1 + LIMIT_RTOL))
     if violated:
         raise BoundInfeasible(
-            f"travel_limit={travel_limit:.6g} m" + ("" if problem.tire_load_limit is None else
-                                                   f", tire_load_limit={problem.tire_load_limit:.6g}")
-            + f": IPOPT found no semi-active trajectory of {problem.name!r} meeting the limit(s) ({status} after "
-            f"{stats.get('iter_count')} iterations from {label}; its best has max travel {rollout.max_travel:.6g} m, "
-            f"max tyre load ratio {rollout.max_tire_load:.4g}); raise the limit(s)")
-    return SemiActiveOptimum(rollout=rollout, ocp_mean_square=float(solution["f"]) * J_ref / problem.duration,
-                             status=status, success=bool(stats.get("success", False)),
-                             iterations=int(stats.get("iter_count", -1)), seconds=time.perf_counter() - begin,
-                             warm_start=label, attempts=((label, status, rollout.mean_square),))
+            f"{_limits_text(problem, travel_limit)}: IPOPT found no semi-active trajectory of {problem.name!r} "
+            f"meeting the limit(s) ({solution.status} after {solution.iterations} iterations from {label}; its best "
+            f"has max travel {rollout.max_travel:.6g} m, max tyre load ratio {rollout.max_tire_load:.4g}); "
+            "raise the limit(s)")
+    return SemiActiveOptimum(rollout=rollout, ocp_mean_square=solution.objective / problem.duration,
+                             status=solution.status, success=solution.success,
+                             iterations=solution.iterations if iterations is None else iterations,
+                             seconds=solution.seconds if seconds is None else seconds, warm_start=label,
+                             attempts=((label, solution.status, rollout.mean_square),), method=method)
+
+
+def _solve_from(problem: BoundProblem, s: _Stepper, label: str, start: Rollout, travel_limit: float,
+                ipopt_options: dict[str, Any] | None) -> SemiActiveOptimum:
+    J_ref = max(start.mean_square, 1e-30) * problem.duration  # the NLP sums the samples' costs
+    solution = solve_nlp(problem, 0, start, travel_limit, solver_options(problem, ipopt_options),
+                         scale_z=state_scales(start.z), J_ref=J_ref)
+    return checked_optimum(problem, solution, label, travel_limit)
 
 
 def retry_from(problem: BoundProblem, found: SemiActiveOptimum, label: str, c: np.ndarray, travel_limit: float,
@@ -311,4 +413,5 @@ def retry_from(problem: BoundProblem, found: SemiActiveOptimum, label: str, c: n
     best = again if again.rollout.mean_square < found.rollout.mean_square else found
     return SemiActiveOptimum(rollout=best.rollout, ocp_mean_square=best.ocp_mean_square, status=best.status,
                              success=best.success, iterations=found.iterations + again.iterations,
-                             seconds=found.seconds + again.seconds, warm_start=best.warm_start, attempts=attempts)
+                             seconds=found.seconds + again.seconds, warm_start=best.warm_start, attempts=attempts,
+                             method=best.method)
