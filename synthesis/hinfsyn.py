@@ -197,9 +197,12 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
     tol : float
         Relative certificate tolerance: certified iff stable and
         ``||lft(P, K)||_inf <= gamma (1 + tol)``.
-    formulation : {"auto", "reduced", "full", "projected"}
+    formulation : {"auto", "reduced", "eliminated", "full", "projected"}
         LMI formulation (see `synthesis.lmi`); "auto" uses "reduced" unless a
-        pole region needs "full"; "projected" solves the minimum-gamma stage
+        pole region needs "full" (and "eliminated" for the Dk-free solves of
+        ``feedthrough="auto"``); "eliminated" also shrinks the Dk-free margin
+        LMI by exact Schur complements (`synthesis.lmi.solve_lmi`);
+        "projected" solves the minimum-gamma stage
         in (X, Y, gamma) only (Gahinet-Apkarian), needs backoff > 0.
     cap_factor : float
         Cap on ``||X||, ||Y||`` in the back-off problem relative to the

@@ -557,14 +557,17 @@ def _lmi_constraints(d: PlantPartition, v: _Vars, formulation: str,
         wy = [j for j in range(nw) if np.any(B1[:, j])]
         zx = [i for i in range(nz) if np.any(C1[i, :])]
         dh_zero = isinstance(Dh, np.ndarray) and not np.any(Dh)
-        # Only with Dhat = 0 and D11 = 0 (Dcl = 0). The eliminations below with Dhat free or
-        # D11 != 0 are as exact, but the margin solve's optimum is a face (the coupling margin
-        # does not fix Ahat, Bhat, Chat, Dhat), and the interior-point method returns another
-        # point of it for another formulation: another K at the same gamma and margin. The
-        # semi-active loop tells those apart (the tuned direct quarter car lost 6-8 % RMS
-        # acceleration on reproduce's roads with them), and the shipped Dk-free designs were
-        # recorded with the unreduced LMIs.
-        if isinstance(g, Real) and g > strictness and dh_zero and not np.any(D11):
+        # With D11 = 0 only, and with Dhat free only in the "eliminated" form (`_ELIMINATE_FREE`:
+        # formulation="eliminated", or "auto" with feedthrough="auto"). The eliminations with
+        # Dhat free (or D11 != 0) are as exact, but the margin solve's optimum is a face (the
+        # coupling margin does not fix Ahat, Bhat, Chat, Dhat), and the interior-point method
+        # returns another point of it for another formulation: another K at the same gamma and
+        # margin. The semi-active loop tells those apart (the tuned direct quarter car lost
+        # 6-8 % RMS acceleration on reproduce's roads with them), and the shipped Dk-free
+        # designs (solver: {feedthrough: free}) were recorded with the unreduced LMIs, which
+        # formulation "auto" keeps for them.
+        if isinstance(g, Real) and g > strictness and not np.any(D11) \
+                and (dh_zero or _ELIMINATE_FREE.get()):
             # A fixed level (margin solves): a w column of LY whose entries below the Y rows
             # are constant with Dcl's column 0 (B_Y = B1 there: any column when Dhat = 0,
             # a column with D21 = 0 -- a road input -- when Dhat is free) and a z row of LX
@@ -682,6 +685,26 @@ DHAT_ZERO_WHEN_D11_ZERO = True
 #: with Dk free and pin it (solver: {feedthrough: free}).
 _FEEDTHROUGH: contextvars.ContextVar[str] = contextvars.ContextVar("feedthrough", default="auto")
 FEEDTHROUGH_MODES = ("auto", "free")
+
+#: Whether the margin LMI with Dhat free is reduced by the exact Schur eliminations of
+#: `_lmi_constraints` (road columns, travel / tyre rows): set by `solve_lmi` for
+#: formulation="eliminated", and for "auto" with feedthrough="auto" (the default route,
+#: whose Dk-free solves no shipped design pins). "reduced", and "auto" with
+#: feedthrough="free", keep the form the pinned designs were recorded with.
+_ELIMINATE_FREE: contextvars.ContextVar[bool] = contextvars.ContextVar("eliminate_free", default=False)
+
+#: Largest plant (states) on which ``feedthrough="auto"`` solves with ``Dk = 0`` first. On a
+#: larger one it solves with Dk free first and with Dk = 0 only if that K is unstable: there a
+#: margin solve takes seconds, fixing Dk = 0 saves only ~15-20 % of one (6-axle halves, 20 and
+#: 25 states: 9.7 s against 12.0 s wall for the symmetric half, loaded machine; `bench synth`),
+#: and the strictly proper max-margin K of the shipped 6-axle weights is unstable on both
+#: halves, so Dk = 0 first cost a discarded solve (the default route took 15.8 s instead of
+#: ~9 s). Every shipped design solved on the default route has 9 states (quarter cars, whose
+#: strictly proper K is stable) and keeps Dk = 0 first, so its controller is unchanged.
+AUTO_DK_ZERO_MAX_STATES = 16
+
+#: Set by `solve_lmi` while the auto route solves a large plant with Dk free first.
+_FREE_FIRST: contextvars.ContextVar[bool] = contextvars.ContextVar("free_first", default=False)
 
 
 def _dhat_zero(d: PlantPartition) -> bool:
@@ -831,7 +854,7 @@ def _values(d: PlantPartition, v: _Vars, gamma: float, formulation: str, stats: 
 def _choose_formulation(formulation: str, region: PoleRegion | None) -> str:
     """Formulation of the solves that produce controller variables."""
     if formulation not in ("auto", "reduced", "full", "projected"):
-        raise ValueError(f"formulation must be 'auto', 'projected', 'reduced' or 'full', "
+        raise ValueError(f"formulation must be 'auto', 'projected', 'reduced', 'eliminated' or 'full', "
                          f"got {formulation!r}")
     if formulation in ("auto", "projected"):
         if formulation == "projected" and region is not None:
@@ -1143,17 +1166,36 @@ def solve_lmi(P, nmeas: int, ncon: int, *, feedthrough: str = "auto", **options)
     ``"auto"``: ``Dk = 0`` when ``D11 = 0`` (lossless for gamma, fewer
     variables, smaller cones), and if that controller is unstable the margin
     solve is repeated at the same level with ``Dk`` free and the controller
-    with fewer unstable poles kept (the 6-axle halves: the strictly proper
-    max-margin K has 4 and 13 unstable poles, the one with a feedthrough
-    none; see `_stabilize`). ``"free"``: ``Dk`` is always a variable. The
-    other options are `_solve_lmi`'s.
+    with fewer unstable poles kept. On plants with more than
+    `AUTO_DK_ZERO_MAX_STATES` states the order is reversed: ``Dk`` free first
+    and ``Dk = 0`` only if that K is unstable (the 6-axle halves: the
+    strictly proper max-margin K has 4 and 13 unstable poles, the one with a
+    feedthrough none; see `_stabilize`). The Dk-free solves of the auto route
+    use the eliminated form (see ``formulation``). ``"free"``: ``Dk`` is
+    always a variable, in the form the pinned designs were recorded with.
+    The other options are `_solve_lmi`'s.
     """
     if feedthrough not in FEEDTHROUGH_MODES:
         raise ValueError(f"feedthrough must be one of {FEEDTHROUGH_MODES}, got {feedthrough!r}")
-    token = _FEEDTHROUGH.set(feedthrough)
+    formulation = options.get("formulation", "auto")
+    eliminate = formulation == "eliminated" or (formulation == "auto" and feedthrough == "auto")
+    if formulation == "eliminated":
+        if PoleRegion.from_option(options.get("pole_region")) is not None:
+            raise ValueError("formulation='eliminated' cannot impose pole_region (it eliminates "
+                             "Ahat); use 'full' or 'auto'")
+        options = {**options, "formulation": "reduced"}
+    data = P if isinstance(P, PlantPartition) else partition_plant(P, nmeas, ncon)
+    # the auto route on a large plant: Dk free first (see AUTO_DK_ZERO_MAX_STATES), Dk = 0 the retry
+    free_first = (feedthrough == "auto" and DHAT_ZERO_WHEN_D11_ZERO and not np.any(data.D11)
+                  and data.n > AUTO_DK_ZERO_MAX_STATES)
+    token = _FEEDTHROUGH.set("free" if free_first else feedthrough)
+    token_e = _ELIMINATE_FREE.set(eliminate)
+    token_f = _FREE_FIRST.set(free_first)
     try:
-        return _solve_lmi(P, nmeas, ncon, **options)
+        return _solve_lmi(data, nmeas, ncon, **options)
     finally:
+        _FREE_FIRST.reset(token_f)
+        _ELIMINATE_FREE.reset(token_e)
         _FEEDTHROUGH.reset(token)
 
 
@@ -1187,8 +1229,14 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
         ``max(||X_opt||, ||Y_opt||, 1e3)`` after a minimum-gamma solve. ``>= 1``
         keeps the minimum-gamma solution inside the cap, so the re-solve is
         feasible up to solver accuracy.
-    formulation : {"auto", "reduced", "full", "projected"}
-        "auto": "reduced", or "full" with a pole region. "projected": the
+    formulation : {"auto", "reduced", "eliminated", "full", "projected"}
+        "auto": "reduced", or "full" with a pole region; with
+        ``feedthrough="auto"`` the Dk-free margin solves are "eliminated".
+        "eliminated": "reduced" plus the exact Schur eliminations of the road
+        columns and travel / tyre rows also with Dk free (smaller cones; the
+        same level, another point of the optimal face, so another K than
+        "reduced" gives: designs pinned to ``feedthrough="free"`` keep
+        "reduced"). "projected": the
         minimum-gamma solve uses the Gahinet-Apkarian projected LMIs in
         (X, Y, gamma) only, the back-off re-solve "reduced" (needs backoff > 0).
     scale : bool
@@ -1440,10 +1488,12 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
     K, cond = finish_controller(d0, ds, sc, sol)
     dk_zero = isinstance(sol.Dhat, np.ndarray) and _dhat_zero(d0)
     tried = []
-    if final_cap is not None and unstable_poles(K) and (dk_zero or stable_controller):
+    free_first = _FREE_FIRST.get()
+    if final_cap is not None and unstable_poles(K) and (dk_zero or stable_controller or free_first):
         K, cond, sol, level, dk_zero = _stabilize(
             d0, ds, sc, K, cond, sol, level, gamma_opt, backoff, final_cap, dk_zero,
-            margin_solve, solves, tried, ladder=stable_controller and gamma is None)
+            margin_solve, solves, tried, ladder=stable_controller and gamma is None,
+            retry_zero=free_first)
     if stable_controller and unstable_poles(K):
         p = np.linalg.eigvals(K.A)
         raise UnstableControllerError(
@@ -1464,7 +1514,7 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
 
 def _stabilize(d0: PlantPartition, ds: PlantPartition, sc: Scaling, K, cond, sol, level,
                gamma_opt, backoff, cap, dk_zero, margin_solve, solves: list, tried: list,
-               ladder: bool):
+               ladder: bool, retry_zero: bool = False):
     """Re-solves for a stable controller after the margin solve gave an unstable K.
 
     Why K comes out unstable (measured on the shipped 6-axle weights, both halves,
@@ -1481,7 +1531,8 @@ def _stabilize(d0: PlantPartition, ds: PlantPartition, sc: Scaling, K, cond, sol
     of this K into the left half plane.
 
     Attempts, in order: the other feedthrough at the same level (always, when D11 = 0 and
-    Dk was 0); with ``ladder`` (``stable_controller=True``) also the other feedthrough when
+    Dk was 0, and with ``retry_zero``: the auto route solved a large plant with Dk free
+    first); with ``ladder`` (``stable_controller=True``) also the other feedthrough when
     Dk was free and D11 = 0, then levels ``(1 + backoff)^2`` and ``(1 + backoff)^4``
     ``gamma_opt`` with Dk free and, when D11 = 0, Dk = 0. The first stable controller
     ends the search; otherwise the one with the fewest unstable poles is kept.
@@ -1493,7 +1544,7 @@ def _stabilize(d0: PlantPartition, ds: PlantPartition, sc: Scaling, K, cond, sol
     attempts = []
     if dk_zero:
         attempts.append((level, False))
-    elif ladder and can_zero:
+    elif (ladder or retry_zero) and can_zero:
         attempts.append((level, True))
     if ladder and gamma_opt is not None and backoff > 0:
         for k in (1, 2):

@@ -115,19 +115,96 @@ def test_free_feedthrough_margin_lmi_keeps_its_full_form():
     assert L._loop_meets_level(d0, sol, level)
 
 
+def _quarter_car_partition():
+    from synthesis.design import build_generalized_plant, load_design, shipped_design
+
+    gp = build_generalized_plant(load_design(shipped_design("quarter_car")))
+    return partition_plant(gp.P, gp.nmeas, gp.ncon)
+
+
+def _closed_loop_norm(d, K):
+    """AB13DD norm of the closed loop of K on the (unscaled) partition d, inf if unstable."""
+    P = control.ss(d.A, np.hstack([d.B1, d.B2]), np.vstack([d.C1, d.C2]),
+                   np.block([[d.D11, d.D12], [d.D21, d.D22]]))
+    CL = P.lft(K, d.nu, d.ny)
+    if np.linalg.eigvals(CL.A).real.max() >= 0:
+        return np.inf
+    return float(control.linfnorm(CL, tol=1e-8)[0])
+
+
+def test_eliminated_formulation_shrinks_the_free_feedthrough_margin_lmi_and_keeps_the_level():
+    """formulation="eliminated" applies the exact Schur eliminations (road columns of the Y
+    block, travel / tyre rows of the X block) to the Dk-free margin LMI; "reduced" -- and "auto"
+    with feedthrough="free", what the pinned tuned designs use -- keep the full blocks. Both
+    controllers reach the level: checked on their closed loops by AB13DD (python-control's
+    linfnorm, independent of the LMI)."""
+    from synthesis.lmi import solve_lmi
+
+    d = _quarter_car_partition()
+    n, nw, nz = d.n, d.nw, d.nz
+    road = int(np.sum(~np.any(d.D21, axis=0)))          # w columns with D21 = 0
+    kept_z = int(np.sum(np.any(d.D12, axis=1)))         # z rows with D12 != 0
+    pinned = solve_lmi(d, 0, 0, feedthrough="free", backoff=0.05)
+    eliminated = solve_lmi(d, 0, 0, feedthrough="free", backoff=0.05, formulation="eliminated")
+    assert pinned.solves[-1].psd_sizes[:2] == (n + nw + nz, n + nw + nz)
+    assert eliminated.solves[-1].psd_sizes[:2] == (n + nw - road + nz, n + nw + kept_z)
+    for design in (pinned, eliminated):
+        assert design.feedthrough == "free"
+        assert _closed_loop_norm(d, design.K) <= design.gamma * (1 + 1e-4)
+
+
+def test_auto_route_solves_large_plants_with_free_feedthrough_first(monkeypatch):
+    """feedthrough="auto" fixes Dk = 0 first on plants up to AUTO_DK_ZERO_MAX_STATES states (the
+    shipped quarter cars, 9 states: their K is unchanged) and solves larger ones with Dk free
+    first, in the eliminated form. Here the threshold is lowered to send the 9-state quarter car
+    down the large-plant route; its K reaches the level (AB13DD of the closed loop)."""
+    from synthesis import lmi as L
+
+    d = _quarter_car_partition()
+    assert d.n <= L.AUTO_DK_ZERO_MAX_STATES
+    small = L.solve_lmi(d, 0, 0, backoff=0.05)
+    assert small.feedthrough == "zero" and small.stabilization == ()
+    monkeypatch.setattr(L, "AUTO_DK_ZERO_MAX_STATES", d.n - 1)
+    large = L.solve_lmi(d, 0, 0, backoff=0.05)
+    assert large.feedthrough == "free" and large.stabilization == ()
+    road = int(np.sum(~np.any(d.D21, axis=0)))
+    assert large.solves[-1].psd_sizes[0] == d.n + d.nw - road + d.nz     # eliminated form
+    assert _closed_loop_norm(d, large.K) <= large.gamma * (1 + 1e-4)
+    # a user's feedthrough="free" is not rerouted and keeps the full form
+    pinned = L.solve_lmi(d, 0, 0, backoff=0.05, feedthrough="free")
+    assert pinned.solves[-1].psd_sizes[0] == d.n + d.nw + d.nz
+
+
+def test_auto_route_on_a_large_plant_retries_with_zero_feedthrough_when_k_is_unstable(monkeypatch):
+    """The retry of the large-plant route goes the other way (Dk free first, then Dk = 0). On the
+    parity-violating plant every stabilizing K is unstable (Youla, Bongiorno & Lu 1974), so both
+    attempts are recorded and K stays unstable (with a warning, as on the small-plant route)."""
+    from synthesis import lmi as L
+
+    monkeypatch.setattr(L, "AUTO_DK_ZERO_MAX_STATES", 1)
+    design = L.solve_lmi(parity_violating_plant(), 1, 1)
+    assert design.stabilization[0].endswith("unstable pole(s)") and "Dk free:" in design.stabilization[0]
+    assert "Dk 0:" in design.stabilization[1]
+    assert unstable_poles(design.K) >= 1
+
+
 @pytest.mark.slow
 def test_six_axle_default_route_gives_a_stable_controller():
     """Measured (this issue): on the shipped 6-axle weights the strictly proper max-margin K has
     4 (heave-pitch half) and 13 (roll-warp half) unstable poles on both the Riccati and the LMI
-    route; the feedthrough retry of the default route gives a stable K at the same level."""
+    route (the halves, 25 and 20 states, now start with Dk free: AUTO_DK_ZERO_MAX_STATES); the
+    default route gives a stable K in one margin solve per half."""
+    from synthesis import lmi as L
     from synthesis.design import shipped_design, synthesize
 
     design = synthesize(shipped_design("six_axle"), min_gamma="auto", feedthrough="auto",
                         parallel=True)
     assert design.result.unstable_controller_poles == 0
     for half in (design.details.symmetric, design.details.antisymmetric):
+        assert half.half.P.nstates > L.AUTO_DK_ZERO_MAX_STATES
         assert half.design.feedthrough == "free"
-        assert "Dk 0:" in half.design.stabilization[0]
+        assert half.design.stabilization == ()
+        assert [s.stage for s in half.design.solves] == ["min_gamma", "max_margin"]
 
 
 def test_margin_solve_at_a_tight_level_with_a_large_cap_is_not_declared_infeasible():
@@ -182,3 +259,10 @@ def test_mixed_design_with_a_disk_region_solves():
     assert design.certified_norm <= design.result.channel("hinf").bound * (1 + 1e-3)
     assert h2.certified_norm <= 0.5496 * 1.02
     assert np.abs(np.linalg.eigvals(design.result.closed_loop.A)).max() <= 1e5
+
+
+def test_eliminated_formulation_with_a_pole_region_is_refused_by_name():
+    from synthesis.lmi import solve_lmi
+
+    with pytest.raises(ValueError, match="formulation='eliminated' cannot impose pole_region"):
+        solve_lmi(parity_violating_plant(), 1, 1, formulation="eliminated", pole_region={"min_decay": 1.0})
