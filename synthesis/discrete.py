@@ -41,7 +41,11 @@ from .checks import CertificationError, InfeasibleError, NumericalError, PlantPa
 from .lmi import (_RELAXED_SETTINGS, LmiSolution, _raise_for_status, _solve, _Vars, apply_scaling,
                   clarabel_settings, compute_scaling, finish_controller)
 
-__all__ = ["DiscreteCertificate", "DiscreteHinfResult", "certify_discrete", "dhinfsyn", "tustin_inverse"]
+__all__ = ["DiscreteCertificate", "DiscreteHinfResult", "SAMPLINGS", "certify_discrete", "dhinfsyn",
+           "sample_generalized_plant", "tustin_inverse"]
+
+#: Ways `sample_generalized_plant` turns the continuous performance output into a discrete one.
+SAMPLINGS = ("energy", "zoh")
 
 
 @dataclass(frozen=True)
@@ -79,6 +83,121 @@ class DiscreteCertificate:
                 f"{self.spectral_radius:.6g}, ||T||inf AB13DD (discrete) = {self.norm:.6g}, "
                 f"bilinear-mapped Hamiltonian = {other}")
         return text + ("; " + "; ".join(self.reasons) if self.reasons else "")
+
+
+def sample_generalized_plant(P: control.StateSpace, Ts: float, nmeas: int, ncon: int, *,
+                             performance: str = "energy", rtol: float = 1e-6) -> control.StateSpace:
+    """Discrete generalized plant of a continuous one at the sample time ``Ts`` for held inputs.
+
+    The state and the measurements are sampled exactly for inputs ``v = [w; u]`` held over
+    each period (zero-order hold: ``x[k+1] = Phi x[k] + Gamma v[k]``, ``y[k] = C2 x[k] + D2 v[k]``,
+    read at the sampling instant as the harness's ECU does). The performance output is either
+
+    ``"energy"`` (default)
+        ``z_d[k] = L [x[k]; v[k]]`` with ``L' L = (1/Ts) int_0^Ts Psi(t)' [C1 D1]' [C1 D1] Psi(t) dt``,
+        ``Psi(t)`` the map from ``(x[k], v[k])`` to ``(x(kTs + t), v[k])``: the energy of the
+        continuous z over the whole period (Van Loan's matrix exponential), so that
+        ``||z_d||^2 = ||z||^2_L2 / Ts`` and the discrete H-infinity norm is the continuous
+        L2 gain for held inputs. ``z_d`` has ``rank(L' L)`` entries (up to ``n + nw + nu``), a
+        basis of the weighted outputs, not the outputs themselves.
+    ``"zoh"``
+        ``z[k] = C1 x[k] + D1 v[k]``, the instantaneous value at the sampling instant
+        (``control.c2d(P, Ts, "zoh")``). It misweights a weight much faster than the period: a
+        held step of u moves the output of a first-order force weight ``W(s)`` at once by its
+        high-frequency gain, and the sample counts that spike (over in ``1 / pole`` seconds)
+        as if it lasted the whole period (`experiments.discrete_comparison`).
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        Continuous generalized plant, partition of `synthesis.hinfsyn`.
+    Ts : float
+        [s] sample time.
+    nmeas, ncon : int
+    performance : {"energy", "zoh"}
+    rtol : float
+        Directions of the energy matrix (after scaling it to a unit diagonal) whose eigenvalue
+        is below ``rtol`` times the largest are dropped: each keeps ``n + nw + nu`` rows at most,
+        of which the last few carry round-off or < 1e-6 of the energy. Measured on the quarter
+        car: with 1e-9 the LMI failed in Clarabel at 200 Hz (9 rows), with 1e-6 (8 rows) it
+        solves at 1 kHz and 200 Hz.
+
+    Returns
+    -------
+    control.StateSpace
+        Discrete (``dt = Ts``), inputs as P's, outputs ``z_d`` then P's measurements.
+    """
+    import scipy.linalg as sla
+
+    if not isinstance(P, control.StateSpace) or P.dt not in (0, None):
+        raise ValueError("P must be a continuous-time control.StateSpace")
+    if isinstance(Ts, bool) or not isinstance(Ts, (int, float)) or not (math.isfinite(Ts) and Ts > 0):
+        raise ValueError(f"Ts must be a positive sample time [s], got {Ts!r}")
+    if performance not in SAMPLINGS:
+        raise ValueError(f"performance must be one of {', '.join(SAMPLINGS)}, got {performance!r}")
+    d = partition_plant(P, nmeas, ncon)
+    Pz = control.c2d(P, float(Ts), "zoh")
+    if performance == "zoh":
+        return control.ss(Pz.A, Pz.B, Pz.C, Pz.D, float(Ts), inputs=list(P.input_labels),
+                          outputs=list(P.output_labels))
+    n, m = d.n, d.nw + d.nu
+    A = np.asarray(P.A, dtype=float)
+    B = np.asarray(P.B, dtype=float)
+    F = np.zeros((n + m, n + m))
+    F[:n, :n], F[:n, n:] = A, B
+    CD = np.hstack([d.C1, d.D11, d.D12])                      # z = CD [x; v]
+    G = CD.T @ CD
+    Q = _gramian_integral(F, G, float(Ts)) / float(Ts)
+    L = _energy_factor(Q, rtol)
+    nzd = L.shape[0]
+    Cd = np.vstack([L[:, :n], np.asarray(Pz.C)[-nmeas:]])
+    Dd = np.vstack([L[:, n:], np.asarray(Pz.D)[-nmeas:]])
+    return control.ss(Pz.A, Pz.B, Cd, Dd, float(Ts), inputs=list(P.input_labels),
+                      outputs=[f"z_energy_{i}" for i in range(nzd)] + list(P.output_labels[-nmeas:]))
+
+
+def _gramian_integral(F: np.ndarray, G: np.ndarray, T: float) -> np.ndarray:
+    """``int_0^T expm(F' t) G expm(F t) dt`` (G symmetric).
+
+    Van Loan (1978): ``expm([[-F', G], [0, F]] h) = [[., E12], [0, E22]]`` gives the integral over
+    ``h`` as ``E22' E12``, on a step ``h = T / 2^j`` with ``||F|| h <= 1/2``; then doubled j times,
+    ``Q(2h) = Q(h) + expm(F h)' Q(h) expm(F h)``. On the whole period at once the ``-F'`` block
+    grows like ``exp(|eig| T)`` (a force-weight pole at -6538 rad/s over 5 ms: e^32.7) and the
+    product loses every digit (measured: a DC gain 1.5x the weight's).
+    """
+    import scipy.linalg as sla
+
+    k = F.shape[0]
+    norm = float(np.linalg.norm(F, 1))
+    j = max(0, int(math.ceil(math.log2(max(norm * T / 0.5, 1.0)))))
+    h = T / 2 ** j
+    M = np.zeros((2 * k, 2 * k))
+    M[:k, :k], M[:k, k:], M[k:, k:] = -F.T, G, F
+    E = sla.expm(M * h)
+    Phi = E[k:, k:]
+    Q = Phi.T @ E[:k, k:]
+    Q = 0.5 * (Q + Q.T)
+    for _ in range(j):
+        Q = Q + Phi.T @ Q @ Phi
+        Q = 0.5 * (Q + Q.T)
+        Phi = Phi @ Phi
+    return Q
+
+
+def _energy_factor(Q: np.ndarray, rtol: float) -> np.ndarray:
+    """``L`` with ``L' L = Q`` (PSD), largest rows first. The rank is decided on the unit-diagonal
+    ``S Q S`` (``S = diag(Q)^-1/2``, zero for entries of inputs that never reach z, e.g. sensor
+    noises): eigenvalues above ``rtol`` times the largest are kept. Deciding it on Q itself
+    dropped the force weight's direction at 200 Hz (state and force units differ by 1e10 in
+    Q); a triangular (Cholesky) factor, which would keep a row that weighs u alone, was
+    measured to make Clarabel fail on the quarter car at 200 Hz."""
+    diag = np.diag(Q).copy()
+    s = np.zeros_like(diag)
+    s[diag > 0] = 1.0 / np.sqrt(diag[diag > 0])
+    lam, V = np.linalg.eigh(s[:, None] * Q * s[None, :])
+    keep = lam > rtol * max(lam.max(initial=0.0), 0.0)
+    inv = np.where(s > 0, np.sqrt(np.maximum(diag, 0.0)), 0.0)
+    return (np.sqrt(lam[keep])[:, None] * V[:, keep].T * inv[None, :])[::-1]
 
 
 def _bilinear_to_continuous(A, B, C, D):
@@ -253,7 +372,18 @@ def dhinfsyn(P, nmeas: int, ncon: int, *, method: str = "bilinear", tol: float =
         try:
             res = hinfsyn(Pc, nmeas, ncon, tol=tol, formulation="full", **options)
         except NumericalError as exc2:
-            raise NumericalError(f"dhinfsyn: {exc}; retried with formulation='full': {exc2}") from exc
+            # measured: the energy-sampled quarter car at 1 kHz (sample_generalized_plant) fails
+            # in both forms with Clarabel's default static regularization (1e-8) and solves in
+            # the full form on the LMI route with 1e-7
+            if "solver_options" in options or "min_gamma" in options:
+                raise NumericalError(f"dhinfsyn: {exc}; retried with formulation='full': {exc2}") from exc
+            try:
+                res = hinfsyn(Pc, nmeas, ncon, tol=tol, formulation="full", min_gamma="lmi",
+                              solver_options={"static_regularization_constant": 1e-7}, **options)
+            except NumericalError as exc3:
+                raise NumericalError(f"dhinfsyn: {exc}; retried with formulation='full': {exc2}; and "
+                                     f"with static_regularization_constant=1e-7 on the LMI route: "
+                                     f"{exc3}") from exc
     Kd = control.c2d(res.K, float(P.dt), "tustin")
     K = control.ss(Kd.A, Kd.B, Kd.C, Kd.D, float(P.dt), inputs=list(P.output_labels[-nmeas:]),
                    outputs=list(P.input_labels[-ncon:]), name="K")

@@ -26,7 +26,8 @@ run; the targets are checked with PASS/FAIL:
 
 ``--discrete`` runs instead `experiments.discrete_comparison` (the discrete-time
 design against Tustin of the continuous K in the semi-active loop, quarter car,
-1 kHz and 200 Hz).
+1 kHz and 200 Hz; the generalized plant sampled by its performance energy, then,
+for the record, by ``c2d(..., "zoh")``).
 
 ``--random`` runs instead the seeded random-plant family of
 `experiments.benchmarks.synth_family` (classes regular, singular, D11 != 0,
@@ -364,25 +365,35 @@ def _fmt3(value) -> str:
 
 
 def _discrete_section(print_fn) -> bool:
-    """`experiments.discrete_comparison` on the shipped quarter car at 1 kHz and 200 Hz."""
+    """`experiments.discrete_comparison` on the shipped quarter car at 1 kHz and 200 Hz, with the
+    generalized plant sampled by its performance energy (the default) and, for the record, by
+    ``c2d(P, Ts, "zoh")`` (the performance output's value at the sampling instants)."""
     from experiments.discrete_comparison import compare_discrete, format_comparison
+    from synthesis.design import load_design, shipped_design
 
-    start = time.perf_counter()
-    rows = compare_discrete("quarter_car", (1000.0, 200.0))
-    print_fn("discrete-time design (dhinfsyn on the ZOH-sampled P) vs Tustin of the continuous K, quarter car "
-             "(quarter_car.yaml), model-following scheme, paper damper, Figure 5 stand-in road, 5 s; "
-             "||lft(Pd,K)|| = discrete-time H-inf norm with the ZOH-sampled generalized plant:")
-    for line in format_comparison(rows).splitlines():
-        print_fn("  " + line)
-    print_fn(f"  ({time.perf_counter() - start:.1f} s; fastest pole of the continuous K "
-             f"{rows[0].fastest_pole_hz:.3g} Hz)")
+    backoff = float(dict(load_design(shipped_design("quarter_car")).solver).get("backoff", 0.01))
     ok = True
-    for rate in dict.fromkeys(r.rate_hz for r in rows):
-        t, d = (next(r for r in rows if r.rate_hz == rate and r.method == m) for m in ("tustin", "dhinfsyn"))
-        # the discrete design is optimal for the sampled problem: nothing beats its gamma_opt
-        ok &= t.discrete_norm >= d.discrete_gamma_opt * (1 - 1e-6) and d.discrete_norm <= t.discrete_norm
-    print_fn(f"  check: the discrete design's sampled-loop norm <= Tustin's, and Tustin's >= the discrete "
-             f"gamma_opt, at every rate -> {_verdict(ok)} (the ride metrics are reported, not judged)")
+    for sampling, what in (("energy", "the energy of the performance output over each period (default)"),
+                           ("zoh", "c2d(P, Ts, 'zoh'): the performance output at the sampling instants")):
+        start = time.perf_counter()
+        rows = compare_discrete("quarter_car", (1000.0, 200.0), sampling=sampling)
+        print_fn(f"discrete-time design (dhinfsyn) vs Tustin of the continuous K, quarter car (quarter_car.yaml), "
+                 f"model-following scheme, paper damper, Figure 5 stand-in road, 5 s; P sampled by {what}; "
+                 f"||lft(Pd,K)|| = discrete-time H-inf norm on that sampled P; comfort H2 = energy-sampled "
+                 f"H2 norm road -> absorbed-power output:")
+        for line in format_comparison(rows).splitlines():
+            print_fn("  " + line)
+        print_fn(f"  ({time.perf_counter() - start:.1f} s; fastest pole of the continuous K "
+                 f"{rows[0].fastest_pole_hz:.3g} Hz)")
+        for rate in dict.fromkeys(r.rate_hz for r in rows):
+            t, d = (next(r for r in rows if r.rate_hz == rate and r.method == m) for m in ("tustin", "dhinfsyn"))
+            # the discrete design is optimal for the sampled problem: nothing beats its gamma_opt, and
+            # it sits within its back-off of it
+            ok &= t.discrete_norm >= d.discrete_gamma_opt * (1 - 1e-6) and \
+                d.discrete_norm <= (1 + backoff) * d.discrete_gamma_opt * (1 + 1e-3)
+    print_fn(f"  check: at every rate and sampling, Tustin's sampled-loop norm >= the discrete gamma_opt and the "
+             f"discrete design's <= (1 + backoff) gamma_opt -> {_verdict(ok)} (the ride metrics are reported, "
+             f"not judged)")
     return ok
 
 
