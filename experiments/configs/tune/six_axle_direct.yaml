@@ -11,11 +11,11 @@
 #
 # K measures, at every corner, deflection and its rate and the body vertical velocity v_s above the
 # corner (the information of the ideal skyhook family, the best comfort reference: see
-# six_axle_vs.yaml), with the v_s noise a categorical choice. The base is the shipped six_axle.yaml,
-# which synthesizes on the default route (Riccati gamma_opt; a strictly proper K that comes out
-# unstable is re-solved with Dk free): six_axle_vs.yaml's weights on that route give 0.445 / 0.811
-# RMS heave on the Figure 9 stand-in / reproduce's ISO C coherent road against 0.477 / 0.869 on the
-# pinned LMI route (Dk free), so no trial pins the slower route.
+# six_axle_vs.yaml), with the v_s noise a categorical choice. The base is the shipped six_axle.yaml;
+# its pinned LMI route (Dk free) is replaced by the default route (Riccati gamma_opt; a strictly
+# proper K that comes out unstable is re-solved with Dk free), which is faster and, for
+# six_axle_vs.yaml's weights in this scheme, better: 0.445 / 0.811 m/s^2 RMS heave on the Figure 9
+# stand-in / reproduce's ISO C coherent road against 0.477 / 0.869 on the pinned route.
 #
 # Objectives: RMS heave acceleration at the CG (mean over the tuning roads of the ratio to the best
 # reference law there, skyhook in practice) and absorbed power (the WORST ratio to PDD over the tuning
@@ -37,13 +37,23 @@ vehicle:
   damper: {c_min: 2000, c_max: 40000, bandwidth_hz: null}
 
 space:
-  nominal_damping: {log_uniform: [3000, 15000]}
-  performance[u].weight.constant: {log_uniform: [1.0e-5, 3.0e-4]}
-  performance[a_heave].weight.absorbed_power.gain: {log_uniform: [0.5, 4.0]}
-  performance[a_pitch].weight.constant: {log_uniform: [0.3, 15.0]}
-  performance[a_roll].weight.constant: {log_uniform: [0.15, 6.0]}
-  performance[x_def].weight.constant: {log_uniform: [0.5, 15.0]}
-  performance[tire_force].weight.constant: {log_uniform: [3.0e-6, 6.0e-5]}
+  # Narrowed once, after 16 trials on the wide box (nominal_damping 3000-15000, u 1e-5-3e-4,
+  # absorbed-power gain 0.5-4, pitch 0.3-15, roll 0.15-6, x_def 0.5-15, tyre force 3e-6-6e-5; those
+  # trials ran on the base file's pinned LMI route, see below): the box is centred on
+  # six_axle_vs.yaml's weights (c_nom 7000, u 3e-5, gain 1, pitch 1, roll 0.5, x_def 5, tyre 2e-5),
+  # which on the default route beat every trial of the wide box on the Figure 9 stand-in.
+  nominal_damping: {log_uniform: [4500, 11000]}
+  performance[u].weight.constant: {log_uniform: [1.2e-5, 1.0e-4]}
+  performance[a_heave].weight.absorbed_power.gain: {log_uniform: [0.5, 2.0]}
+  performance[a_pitch].weight.constant: {log_uniform: [0.5, 4.0]}
+  performance[a_roll].weight.constant: {log_uniform: [0.2, 1.5]}
+  performance[x_def].weight.constant: {log_uniform: [2.0, 12.0]}
+  performance[tire_force].weight.constant: {log_uniform: [7.0e-6, 5.0e-5]}
+  # The base file pins the LMI route to gamma_opt with Dk free (for the paper's scheme); every trial
+  # here synthesizes on the default route instead (one choice, so that the best weights files carry it).
+  solver:
+    categorical:
+      default_route: {min_gamma: auto, feedthrough: auto}
   measurements:
     categorical:
       body_velocity:                    # six_axle_vs.yaml's sensors
@@ -106,11 +116,11 @@ synthesis: {}                           # the base file's (default) route; the m
 controller: {scheme: direct}
 
 sampler: tpe
-sampler_options: {n_startup_trials: 10}
+sampler_options: {n_startup_trials: 6}
 seed: 0
 batch_size: 1
 # About 2 min per trial at load 3-5 on the shared 2 cores: the wall-time budget ends the search, the
 # trial budget is an upper bound; --resume continues it.
-budget: {trials: 50, timeout: 4000}
+budget: {trials: 30, timeout: 1200}
 workers: 1
-validate_top: 2
+validate_top: 1
