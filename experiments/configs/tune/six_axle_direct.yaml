@@ -24,6 +24,17 @@
 # held-out road. The validation roads (other seeds, speeds and classes, among them reproduce's ISO C
 # coherent 20 m/s seed 2 road and the held-out roads of six_axle_refine.yaml) are never seen by the
 # sampler.
+#
+# Record (session 5, load 5-9 on the shared 2 cores, 1.5-3.5 min per trial): 16 trials on the wide
+# box with the base's pinned LMI route (the file did not yet override it), then 11 trials of this
+# file in 1649 s (the wall budget); 3 of the 11 feasible (trials 0, 1, 4), front {0, 1}. Trial 0 was
+# queued by hand before the first ask (optuna `study.enqueue_trial`) with six_axle_vs.yaml's weights
+# and sensors, the study's starting point; a plain rerun of this file samples another trial 0. It is
+# the best comfort design and the one validated, and it is NOT shipped: on the held-out class B
+# coherent road at 25 m/s (seed 201) its RMS pitch acceleration is 1.002 x PDD's. On every other road
+# (Figure 9 stand-in, reproduce's ISO C coherent road, the other held-out roads) it beats PDD on every
+# metric of the report by >= 6 %; it is 1.12-1.22 x continuous skyhook's RMS heave on the ISO roads
+# (0.996 x on the Figure 9 stand-in).
 name: six_axle_tuned_direct
 description: >-
   Paper 6-axle vehicle, H-infinity in the direct scheme (K measuring x_def, v_def and v_s at every
