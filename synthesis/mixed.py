@@ -568,6 +568,16 @@ def _solve_mixed(d0: PlantPartition, channels, region, settings, backoff, cap_fa
             best = min_objective(d0)
         except InfeasibleError as exc:
             raise _infeasible(d0, channels, region, settings, exc) from exc
+        except SolverTimeLimitError:
+            raise
+        except NumericalError as exc:
+            # A bound far below what its channel reaches even alone often makes Clarabel fail
+            # rather than certify infeasibility (seen in the mixed quarter-car tuning study):
+            # tell a bound that cannot be met from a numerical failure.
+            minima = {id(r): _alone_minimum(d0, r, region, settings) for r in channels if r.channel.bound is not None}
+            if any(minima[id(r)] > r.channel.bound for r in channels if id(r) in minima):
+                raise _infeasible(d0, channels, region, settings, exc, minima) from exc
+            raise
         # Re-solve in the balanced coordinates of the solution (X = Y = diag), as
         # synthesis.lmi does for H-inf: measured on the quarter car (H2), the first
         # solve ends "inaccurate" 2.7 % above the optimum with cond(X), cond(Y) ~ 1e6;
@@ -639,12 +649,16 @@ def _solve_mixed(d0: PlantPartition, channels, region, settings, backoff, cap_fa
     return d0, first[0], first[1], J_opt, J_opt, solves, "optimal_inaccurate"
 
 
-def _infeasible(d0, channels, region, settings, exc) -> InfeasibleError:
+def _infeasible(d0, channels, region, settings, exc, minima=None) -> InfeasibleError:
+    """The error of a problem whose bounds cannot be met, naming each bounded channel's smallest
+    level on its own (``minima``: already computed ones, by ``id`` of the channel)."""
     parts = []
     for r in channels:
         if r.channel.bound is None:
             continue
-        alone = _alone_minimum(d0, r, region, settings)
+        alone = (minima or {}).get(id(r))
+        if alone is None:
+            alone = _alone_minimum(d0, r, region, settings)
         verdict = ("unreachable even alone" if alone > r.channel.bound
                    else "reachable alone, not with a common Lyapunov matrix and the other constraints")
         parts.append(f"{r.channel.name!r} ({r.channel.norm}) <= {r.channel.bound:.6g}: smallest level "

@@ -246,3 +246,31 @@ def test_shipped_mixed_quarter_car_beats_the_hinf_design_in_h2():
     h2_hinf_design = control.norm(control.ss(CL.A, CL.B[:, :1], CL.C[:1], CL.D[:1, :1]), p=2)
     assert mixed.result.channel("h2").certified_norm <= h2_hinf_design
     assert mixed.certified_norm <= bound * (1 + 1e-3)
+
+
+def test_mixed_design_file_with_an_unreachable_hinf_bound_is_infeasible():
+    """A tuning trial of quarter_car_mixed_direct.yaml (trial 1 of its first study): the H-inf bound
+    0.4616 is below the 0.87 that channel reaches alone, and Clarabel fails in the minimum-objective
+    solve instead of certifying infeasibility. Either way the design file gets an InfeasibleError
+    naming the channel and its smallest level alone, not a solver failure."""
+    import yaml
+
+    from synthesis.design import design_from_dict, shipped_design, synthesize
+
+    spec = yaml.safe_load(shipped_design("quarter_car_mixed_vs").read_text())
+    spec["nominal_damping"] = 1.857e4
+    for entry in spec["performance"]:
+        if entry.get("name") == "z_a_s":
+            entry["weight"]["absorbed_power"]["gain"] = 4.213
+        if entry.get("name") == "z_x_def_h2":
+            entry["weight"]["constant"] = 6.478
+        if entry.get("name") == "z_u_h2":
+            entry["weight"]["constant"] = 1.368e-4
+    spec["disturbances"][0]["weight"]["integrator"]["corner"] = 0.269
+    for entry, noise in zip(spec["measurements"], (1.098e-4, 0.01698, 0.01411)):
+        entry["noise"]["constant"] = noise
+    spec["objective"]["bounds"]["hinf"] = 0.4616
+    spec["solver"] = {"backoff": 0.1928}
+    with pytest.raises(InfeasibleError, match=r"'hinf' \(hinf\) <= 0\.4616: smallest level of that channel "
+                                              r"alone 0\.8\d+ \(unreachable even alone\)"):
+        synthesize(design_from_dict(spec))
