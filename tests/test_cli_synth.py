@@ -92,3 +92,22 @@ def test_synth_accepts_the_name_of_a_shipped_design(tmp_path, capsys, monkeypatc
     assert main(["synth", "quarter_car"]) == 0
     assert str(QUARTER_CAR) in capsys.readouterr().out
     assert list(tmp_path.iterdir()) == []   # no -o: nothing written
+
+
+@requires_hinfsyn
+def test_synth_prints_every_channel_of_a_mixed_design(capsys):
+    """A mixed design's "gamma" is the H-inf norm of its whole closed loop, not an objective: each
+    channel of quarter_car_mixed.yaml (an H2 objective, an H-inf bound of 0.2162) is printed with its
+    certified norm, within its LMI level and the H-inf one within the file's bound."""
+    import re
+
+    assert main(["synth", "quarter_car_mixed"]) == 0
+    printed = capsys.readouterr().out
+    assert "whole closed loop" in printed
+    channels = dict(re.findall(r"^channel (\w+) +(.*)$", printed, flags=re.M))
+    assert set(channels) == {"h2", "hinf"}
+    for text in channels.values():
+        certified, level = map(float, re.search(r"certified ([\d.e+-]+) <= LMI level ([\d.e+-]+)", text).groups())
+        assert certified <= level * (1 + 1e-3)
+    certified = float(re.search(r"certified ([\d.e+-]+)", channels["hinf"]).group(1))
+    assert "bound 0.2162" in channels["hinf"] and certified <= 0.2162 * (1 + 1e-3)

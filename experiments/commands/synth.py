@@ -77,6 +77,14 @@ def run(args: argparse.Namespace) -> int:
         ("gamma", _number(result.gamma)),
         ("certified", f"{_number(result.certified_norm)}  (closed-loop H-inf norm computed independently)"),
         ("status", str(result.status)),
+    ]
+    if hasattr(result, "channels"):  # a mixed design: gamma above is its whole loop w -> z, say per channel
+        lines[3:5] = [("gamma", f"{_number(result.gamma)}  (certified H-inf norm of the whole closed loop w -> z)")]
+        lines[4:4] = [(f"channel {ch.name}", f"{ch.norm}: certified {_number(ch.certified_norm)} <= LMI level "
+                                             f"{_number(ch.level)}" + (f", bound {_number(ch.bound)}"
+                                                                       if ch.bound is not None else ""))
+                      for ch in result.channels]
+    lines += [
         ("controller", f"order {K.nstates}, fastest pole {_number(fastest)} rad/s "
                        f"({_number(fastest / (2 * math.pi))} Hz); inputs {_names(design.measurements)}; "
                        f"outputs {_names(design.controls)}"),
