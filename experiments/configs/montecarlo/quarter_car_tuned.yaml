@@ -1,4 +1,5 @@
-# The tuned direct H-infinity against continuous skyhook (c_max) and PDD over 200 random roads
+# The tuned direct H-infinity and mixed H2/H-infinity designs against continuous skyhook (c_max),
+# clipped LQ and PDD over 200 random roads
 # that no tuning study saw (nominal vehicle, ideal sensors: the information the designs assumed).
 name: quarter_car_tuned_vs_best_causal
 description: Paper quarter car; ISO 8608 class B-D roads at 8-25 m/s; nominal vehicle.
@@ -9,6 +10,8 @@ controllers:
   - {name: skyhook_continuous}
   - {name: lq}                   # clipped-optimal LQ (controllers.lq): the best causal RMS law on reproduce's roads
   - {name: hinf, params: {design: quarter_car_tuned_direct, scheme: direct}, label: Hinf_direct_tuned}
+  - {name: hinf, params: {design: quarter_car_tuned_mixed, scheme: direct}, label: Hinf_mixed_tuned}
+  - {name: lq, params: {measurements: [x_def, v_def, v_s], measurement_noise: 0.003}, label: LQ_vs}
   - {name: hinf, params: {design: quarter_car_tuned}, label: Hinf_tuned}
 roads:
   count: 200
