@@ -880,33 +880,23 @@ def _worker_context():
 
 def _solve_halves_threaded(halves, lmi_options: Mapping, rank_tol: float):
     """Both halves at once, the larger in a second thread (see `synthesis.lmi.CVXPY_LOCK`:
-    cvxpy work is serialized, the Clarabel solves overlap). One Clarabel thread per half, except
-    the larger half on the default route (see below).
+    cvxpy work is serialized, the Clarabel solves overlap). One Clarabel thread per half.
 
     The warnings module is not thread-safe, so the halves do not record their warnings
     themselves: one ``catch_warnings`` around both collects them.
     """
-    import os
     import threading
 
     solver_options = dict(lmi_options.get("solver_options") or {})
-    threads_given = "max_threads" in solver_options
     solver_options.setdefault("max_threads", 1)
-    options = [{**lmi_options, "solver_options": solver_options}] * 2
+    lmi_options = {**lmi_options, "solver_options": solver_options}
     big = int(np.argmax([half.P.nstates for half in halves]))
-    if not threads_given and lmi_options.get("feedthrough", "auto") == "auto" \
-            and lmi_options.get("formulation", "auto") == "auto":
-        # The default route: the larger half may use every core (Clarabel's own default, as in a
-        # serial solve, so its K is the serial one), which it has alone once the smaller half is
-        # done. Routes a design pins (feedthrough: free, ...) keep one thread per half, the
-        # setting their recorded controllers were solved with.
-        options[big] = {**lmi_options, "solver_options": {**solver_options, "max_threads": os.cpu_count() or 1}}
     outcome: dict[int, tuple] = {}
 
     def solve(index: int) -> None:
         half = halves[index]
         try:
-            outcome[index] = ("ok", _solve_half(half, options[index], rank_tol))
+            outcome[index] = ("ok", _solve_half(half, lmi_options, rank_tol))
         except (ArithmeticError, RuntimeError) as error:
             wrapped = type(error)(f"{half.name} half ({half.P.nstates} states, {half.ncon} controls, "
                                   f"{half.nmeas} measurements): {error}")

@@ -339,27 +339,3 @@ def test_a_failing_half_is_named_and_the_worker_is_reaped(two_axle, mirror_desig
             hinfsyn_mirror(two_axle.P, two_axle.nmeas, two_axle.ncon, gamma=target, parallel=mode)
     import multiprocessing
     assert not multiprocessing.active_children()
-
-
-def test_threaded_halves_give_the_larger_half_every_core_on_the_default_route_only(monkeypatch):
-    """The larger half of the default route runs with Clarabel's default thread count (all
-    cores, as in a serial solve, so its K is the serial one) and has them alone once the
-    smaller half is done; routes a design pins keep one thread per half, and a caller's
-    max_threads is kept."""
-    import os
-    from types import SimpleNamespace
-
-    from synthesis import symmetry as S
-
-    seen = {}
-    monkeypatch.setattr(S, "_solve_half", lambda half, options, rank_tol: seen.__setitem__(
-        half.name, options["solver_options"]["max_threads"]))
-    halves = [SimpleNamespace(name="symmetric", P=SimpleNamespace(nstates=25), ncon=6, nmeas=12),
-              SimpleNamespace(name="antisymmetric", P=SimpleNamespace(nstates=20), ncon=6, nmeas=12)]
-    cores = os.cpu_count() or 1
-    for options, expected in (({}, (cores, 1)), ({"feedthrough": "free"}, (1, 1)),
-                              ({"formulation": "reduced"}, (1, 1)),
-                              ({"solver_options": {"max_threads": 3}}, (3, 3))):
-        seen.clear()
-        S._solve_halves_threaded(halves, options, 1e-8)
-        assert (seen["symmetric"], seen["antisymmetric"]) == expected, options
