@@ -703,6 +703,15 @@ _ELIMINATE_FREE: contextvars.ContextVar[bool] = contextvars.ContextVar("eliminat
 #: strictly proper K is stable) and keeps Dk = 0 first, so its controller is unchanged.
 AUTO_DK_ZERO_MAX_STATES = 16
 
+#: Clarabel's gap tolerances of the margin solves on the large-plant auto route (see
+#: AUTO_DK_ZERO_MAX_STATES; the solver_options given win). The margin mu is a conditioning
+#: objective, maximized to keep K small and slow, not a performance level: 1 % of it does
+#: not matter, and the level itself is held by the feasibility tolerance (unchanged, 1e-7),
+#: the loop check of every margin solve and the certificate. Measured on the 6-axle
+#: symmetric half (loaded machine): 17 -> 14 iterations, CPU 9.1 -> 7.6 s, ||[Ak Bk; Ck Dk]||
+#: 1.62e5 -> 1.56e5, K stable.
+AUTO_MARGIN_GAP_SETTINGS = {"tol_gap_rel": 1e-2}
+
 #: Set by `solve_lmi` while the auto route solves a large plant with Dk free first.
 _FREE_FIRST: contextvars.ContextVar[bool] = contextvars.ContextVar("free_first", default=False)
 
@@ -1303,6 +1312,8 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
     check_region_fixed_modes(d0, region)
 
     solves = []
+    # the large-plant auto route: the coupling margin to ~1 % (see AUTO_MARGIN_GAP_SETTINGS)
+    margin_settings = {**AUTO_MARGIN_GAP_SETTINGS, **settings} if _FREE_FIRST.get() else settings
 
     def margin_solve(level, cap, fallback: bool):
         """Margin solve, checked on the reconstructed closed loop: if it is
@@ -1313,13 +1324,13 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
         keep the first solution when ``fallback`` (the certificate decides),
         else raise InfeasibleError."""
         sol = solve_max_margin(d0, level, cap, region=region, formulation=formulation,
-                               settings=settings)
+                               settings=margin_settings)
         if _loop_meets_level(d0, sol, level):
             return sol
         solves.append(sol.stats)
         try:
             return solve_max_margin(d0, level, cap, region=region, formulation=formulation,
-                                    settings=settings,
+                                    settings=margin_settings,
                                     strictness=10 * max(sol.lmi_max_eig, 1e-9 * level))
         except InfeasibleError as exc:
             if fallback:

@@ -156,7 +156,7 @@ def test_eliminated_formulation_shrinks_the_free_feedthrough_margin_lmi_and_keep
 def test_auto_route_solves_large_plants_with_free_feedthrough_first(monkeypatch):
     """feedthrough="auto" fixes Dk = 0 first on plants up to AUTO_DK_ZERO_MAX_STATES states (the
     shipped quarter cars, 9 states: their K is unchanged) and solves larger ones with Dk free
-    first, in the eliminated form. Here the threshold is lowered to send the 9-state quarter car
+    first, in the eliminated form, with the coupling margin to ~1 % (AUTO_MARGIN_GAP_SETTINGS). Here the threshold is lowered to send the 9-state quarter car
     down the large-plant route; its K reaches the level (AB13DD of the closed loop)."""
     from synthesis import lmi as L
 
@@ -165,14 +165,21 @@ def test_auto_route_solves_large_plants_with_free_feedthrough_first(monkeypatch)
     small = L.solve_lmi(d, 0, 0, backoff=0.05)
     assert small.feedthrough == "zero" and small.stabilization == ()
     monkeypatch.setattr(L, "AUTO_DK_ZERO_MAX_STATES", d.n - 1)
+    gaps = []
+    margin = L.solve_max_margin
+    monkeypatch.setattr(L, "solve_max_margin", lambda *a, **k: gaps.append(
+        {**L._RELAXED_SETTINGS, **k["settings"]}["tol_gap_rel"]) or margin(*a, **k))
     large = L.solve_lmi(d, 0, 0, backoff=0.05)
     assert large.feedthrough == "free" and large.stabilization == ()
+    assert gaps == [L.AUTO_MARGIN_GAP_SETTINGS["tol_gap_rel"]]        # the margin to ~1 % there
     road = int(np.sum(~np.any(d.D21, axis=0)))
     assert large.solves[-1].psd_sizes[0] == d.n + d.nw - road + d.nz     # eliminated form
     assert _closed_loop_norm(d, large.K) <= large.gamma * (1 + 1e-4)
-    # a user's feedthrough="free" is not rerouted and keeps the full form
+    # a user's feedthrough="free" is not rerouted and keeps the full form and the tolerances
+    gaps.clear()
     pinned = L.solve_lmi(d, 0, 0, backoff=0.05, feedthrough="free")
     assert pinned.solves[-1].psd_sizes[0] == d.n + d.nw + d.nz
+    assert gaps == [L._RELAXED_SETTINGS["tol_gap_rel"]]
 
 
 def test_auto_route_on_a_large_plant_retries_with_zero_feedthrough_when_k_is_unstable(monkeypatch):
