@@ -123,7 +123,7 @@ references:
   - {name: skyhook_continuous, label: Skyhook}
 
 simulation: {duration: 5.0, dt: 1.0e-4, controller_dt: 1.0e-3, engine: casadi}
-synthesis: {}                           # the base file's (default) route; the mirror halves one after the other
+synthesis: {}       # route: the space's solver choice; the mirror halves solved one after the other
 controller: {scheme: direct}
 
 sampler: tpe
