@@ -24,9 +24,12 @@
 #   paper_figure5 (tuning)      2.900 / 6.350    2.922 / 6.353             3.099 / 8.208        3.000 / 8.842     2.912 / 8.092      3.378 / 6.652
 #   ISO C 20 m/s seed 1         0.7627 / 0.3605  0.7843 / 0.3700           0.7662 / 0.4549      0.7556 / 0.4582   0.7616 / 0.4504    1.032 / 0.3782
 #   ISO B 12 m/s seed 3         0.3044 / 0.05454 0.3100 / 0.05537          0.3047 / 0.06979     0.2981 / 0.06817  0.3077 / 0.06983   0.4106 / 0.06157
-# It has the lowest absorbed power of every law on all three roads and beats every classical law (the
-# skyhook family, PDD; tuned continuous skyhook / hybrid at c_sky 20000 are 3.349 / 0.8588 / 0.3265)
-# on RMS on all three -- on the ISO B road by only 0.1 %. It is better than the tuned direct
+# Of these laws it has the lowest absorbed power on all three roads, and it beats every classical law
+# (the skyhook family, PDD; tuned continuous skyhook / hybrid at c_sky 20000 are 3.349 / 0.8588 / 0.3265)
+# on RMS on all three -- on the ISO B road by only 0.1 %. The paper-scheme H-infinity designs of
+# `semiactive reproduce` absorb less (the shipped quarter_car.yaml: 6.321 / 0.3519 / 0.05411 W) at
+# 12-18 % more RMS acceleration (3.257 / 0.9035 / 0.3418); in reproduce's 21 laws this design has the
+# lowest RMS on the Figure 5 stand-in and the ISO B road, and is second to full-state LQ (0.1 %) on ISO C. It is better than the tuned direct
 # H-infinity design on both metrics on all three. It does NOT beat clipped LQ with the same sensors on
 # RMS on the two ISO roads (+0.9 %, +2.1 %), at 21 % and 20 % less absorbed power.
 #
