@@ -127,8 +127,6 @@ def sample_generalized_plant(P: control.StateSpace, Ts: float, nmeas: int, ncon:
     control.StateSpace
         Discrete (``dt = Ts``), inputs as P's, outputs ``z_d`` then P's measurements.
     """
-    import scipy.linalg as sla
-
     if not isinstance(P, control.StateSpace) or P.dt not in (0, None):
         raise ValueError("P must be a continuous-time control.StateSpace")
     if isinstance(Ts, bool) or not isinstance(Ts, (int, float)) or not (math.isfinite(Ts) and Ts > 0):

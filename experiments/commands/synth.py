@@ -38,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
     from synthesis.checks import SynthesisError
     from synthesis.design import synthesize
     from synthesis.export import CONTROLLER_FILE_EXTENSIONS, save_controller
+    from synthesis.mixed import MixedResult
 
     weights = _weights_path(args.weights)
     output = Path(args.output) if args.output else None
@@ -78,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
         ("certified", f"{_number(result.certified_norm)}  (closed-loop H-inf norm computed independently)"),
         ("status", str(result.status)),
     ]
-    if hasattr(result, "channels"):  # a mixed design: gamma above is its whole loop w -> z, say per channel
+    if isinstance(result, MixedResult):  # gamma above is the whole loop w -> z: say it per channel
         lines[3:5] = [("gamma", f"{_number(result.gamma)}  (certified H-inf norm of the whole closed loop w -> z)")]
         lines[4:4] = [(f"channel {ch.name}", f"{ch.norm}: certified {_number(ch.certified_norm)} <= LMI level "
                                              f"{_number(ch.level)}" + (f", bound {_number(ch.bound)}"

@@ -15,7 +15,7 @@
 # Why trial 83: of the five Pareto designs the study re-evaluated on its six held-out validation
 # roads, it is the only one that beats the best reference law on absorbed power on all six (worst
 # 0.944) while its worst RMS ratio is within 1 % of the best reference law there (1.010, against
-# clipped LQ with the FULL state; record below). Against the skyhook family alone it is 1.6-6 % better
+# clipped LQ with the FULL state; record below). Against continuous skyhook (c_max, the best of the skyhook family there) it is 1.6-5.7 % better
 # on RMS on all six. That choice used the validation roads, so the roads of `semiactive reproduce`
 # (never seen by the study, except the Figure 5 stand-in, a tuning road) are the test:
 #   semiactive run on those roads (5 s, dt 1e-4 s, controller 1 kHz, 2000-40000 N s/m damper),
