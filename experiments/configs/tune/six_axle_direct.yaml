@@ -34,7 +34,10 @@
 # coherent road at 25 m/s (seed 201) its RMS pitch acceleration is 1.002 x PDD's. On every other road
 # (Figure 9 stand-in, reproduce's ISO C coherent road, the other held-out roads) it beats PDD on every
 # metric of the report by >= 6 %; it is 1.12-1.22 x continuous skyhook's RMS heave on the ISO roads
-# (0.996 x on the Figure 9 stand-in).
+# (0.996 x on the Figure 9 stand-in). Re-synthesized with the later default route (plants above 16
+# states solve with Dk free first, margin to 1 %; synthesis/lmi.py), the same weights give pitch
+# 1.031 x PDD's on that road (semiactive run of trial 0's weights file on the study's roads, end of
+# session 5): the route, not only the weights, decides this near-tie.
 name: six_axle_tuned_direct
 description: >-
   Paper 6-axle vehicle, H-infinity in the direct scheme (K measuring x_def, v_def and v_s at every
