@@ -83,7 +83,8 @@ def _unique_mapping(loader, node, deep=False):
 
 
 def unique_key_loader():
-    """A :class:`yaml.SafeLoader` subclass that refuses duplicate mapping keys (PyYAML keeps the last silently).
+    """A safe loader class (libyaml's `yaml.CSafeLoader` where available, else `yaml.SafeLoader`) that refuses
+    duplicate mapping keys (PyYAML keeps the last silently).
 
     Every YAML file the toolkit reads (weights, experiments, sweeps) goes
     through a loader of this class, so a duplicated key is an error naming
@@ -93,7 +94,9 @@ def unique_key_loader():
     if _UNIQUE_KEY_LOADER is None:
         import yaml
 
-        class UniqueKeySafeLoader(yaml.SafeLoader):
+        # libyaml's parser where PyYAML was built with it (the same SafeConstructor and
+        # resolver; a weights file parses ~15x faster)
+        class UniqueKeySafeLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
             pass
 
         UniqueKeySafeLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)

@@ -132,6 +132,35 @@ class _FrequencyEvaluator:
         G = self.CQ @ X + self.D
         return float(np.linalg.svd(G, compute_uv=False)[0]) if G.size else 0.0
 
+    def sigma_max_many(self, ws, chunk: int = 512) -> np.ndarray:
+        """`sigma_max` at every frequency of ``ws`` [rad/s], shape (k,).
+
+        The same triangular solve, as one back substitution over all frequencies
+        (row i of ``(jw I - T) X = Q^H B`` for every w at once) and batched SVDs:
+        a frequency sweep of 400 points costs a few array operations per state
+        instead of 400 solver calls (the certificate's sweep was 70 % of its
+        time on the quarter car). Equal to `sigma_max` up to round-off.
+        """
+        ws = np.asarray(ws, dtype=float).ravel()
+        if self.n == 0 or ws.size == 0 or self.D.size == 0:
+            return np.array([self.sigma_max(w) for w in ws], dtype=float)
+        out = np.empty(ws.size)
+        diag = np.diag(self.T)
+        n = self.n
+        for start in range(0, ws.size, chunk):
+            w = ws[start:start + chunk]
+            inv_d = 1.0 / (1j * w[None, :] - diag[:, None])          # (n, k)
+            X = np.empty((n, w.size, self.QhB.shape[1]), dtype=complex)
+            for i in range(n - 1, -1, -1):
+                rhs = self.QhB[i][None, :]
+                if i < n - 1:
+                    # (jw - t_ii) x_i = b_i + sum_{j > i} t_ij x_j
+                    rhs = rhs + np.tensordot(self.T[i, i + 1:], X[i + 1:], axes=(0, 0))
+                X[i] = rhs * inv_d[i][:, None]
+            G = np.matmul(self.CQ, X.transpose(1, 0, 2)) + self.D      # (k, p, m)
+            out[start:start + w.size] = np.linalg.svd(G, compute_uv=False)[:, 0]
+        return out
+
 
 def _hamiltonian(A, B, C, D, g):
     """Hamiltonian whose imaginary eigenvalues j w are the frequencies at which
@@ -205,10 +234,11 @@ def hinf_norm_hamiltonian(A, B, C, D, rtol: float = 1e-7, max_iter: int = 50):
     if positive.size:
         cands += list(np.logspace(np.log10(positive.min()) - 1, np.log10(positive.max()) + 1, 60))
     lb, w_peak = sig_d, math.inf
-    for w in cands:
-        s = ev.sigma_max(w)
-        if s > lb:
-            lb, w_peak = s, w
+    values = ev.sigma_max_many(cands)
+    values[np.isnan(values)] = -math.inf
+    best = int(np.argmax(values))       # the first of equal maxima, as a scan keeping s > lb
+    if values[best] > lb:
+        lb, w_peak = float(values[best]), float(cands[best])
     if lb == 0.0:
         return 0.0, 0.0
     c = lb
@@ -238,7 +268,7 @@ def _sweep_lower_bound(ev: _FrequencyEvaluator, poles, n_points: int = 400) -> f
     lo = max(mags.min() * 1e-2, 1e-6) if mags.size else 1e-3
     hi = (mags.max() * 1e2) if mags.size else 1e3
     grid = np.concatenate([[0.0], np.logspace(np.log10(lo), np.log10(hi), n_points)])
-    return max(ev.sigma_max(w) for w in grid)
+    return float(np.max(ev.sigma_max_many(grid)))
 
 
 @single_blas_thread

@@ -162,3 +162,19 @@ def test_stiff_loop_norm_is_accurate():
     assert cert.norm == pytest.approx(exact, rel=2e-6)
     assert cert.norm_hamiltonian == pytest.approx(exact, rel=2e-6)
     assert cert.certified, cert.summary()
+
+
+def test_batched_sweep_equals_pointwise_evaluation():
+    # sigma_max_many is the same triangular solve as sigma_max, batched over frequencies:
+    # equal to round-off on random MIMO systems (dense, stiff, one state), in any chunk size
+    from synthesis.certificate import _FrequencyEvaluator
+
+    rng = np.random.default_rng(7)
+    ws = np.concatenate([[0.0], np.logspace(-3, 5, 97)])
+    for n, m, p, shift in ((12, 3, 4, 2.0), (1, 2, 2, 0.5), (20, 1, 1, 1e4)):
+        A = rng.standard_normal((n, n)) - shift * np.eye(n)
+        B, C, D = rng.standard_normal((n, m)), rng.standard_normal((p, n)), rng.standard_normal((p, m))
+        ev = _FrequencyEvaluator(A, B, C, D)
+        pointwise = np.array([ev.sigma_max(w) for w in ws])
+        for chunk in (512, 10):
+            np.testing.assert_allclose(ev.sigma_max_many(ws, chunk=chunk), pointwise, rtol=1e-12, atol=0)
