@@ -80,12 +80,11 @@ per block and certify the assembled controller on the full plant.
 
 from __future__ import annotations
 
-import contextvars
 import math
 import threading
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from numbers import Real
 from typing import Mapping
 
@@ -109,6 +108,7 @@ from .checks import (
 __all__ = [
     "PoleRegion",
     "SolveStats",
+    "LmiRoute",
     "Scaling",
     "LmiSolution",
     "Conditioning",
@@ -535,9 +535,11 @@ class _Vars:
 
 
 def _lmi_constraints(d: PlantPartition, v: _Vars, formulation: str,
-                     region: PoleRegion | None, strictness: float = 0.0) -> list:
+                     region: PoleRegion | None, strictness: float = 0.0,
+                     route: "LmiRoute | None" = None) -> list:
     """PSD constraints of the bounded-real LMI (``<= -strictness I``) and of
-    the pole region."""
+    the pole region (``route``: see `LmiRoute`; None is its default)."""
+    route = _DEFAULT_ROUTE if route is None else route
     n, nw, nz = d.n, d.nw, d.nz
     A, B1, B2, C1, C2 = d.A, d.B1, d.B2, d.C1, d.C2
     D11, D12, D21 = d.D11, d.D12, d.D21
@@ -557,7 +559,7 @@ def _lmi_constraints(d: PlantPartition, v: _Vars, formulation: str,
         wy = [j for j in range(nw) if np.any(B1[:, j])]
         zx = [i for i in range(nz) if np.any(C1[i, :])]
         dh_zero = isinstance(Dh, np.ndarray) and not np.any(Dh)
-        # With D11 = 0 only, and with Dhat free only in the "eliminated" form (`_ELIMINATE_FREE`:
+        # With D11 = 0 only, and with Dhat free only in the "eliminated" form (`LmiRoute.eliminate_free`:
         # formulation="eliminated", or "auto" with feedthrough="auto"). The eliminations with
         # Dhat free (or D11 != 0) are as exact, but the margin solve's optimum is a face (the
         # coupling margin does not fix Ahat, Bhat, Chat, Dhat), and the interior-point method
@@ -567,7 +569,7 @@ def _lmi_constraints(d: PlantPartition, v: _Vars, formulation: str,
         # designs (solver: {feedthrough: free}) were recorded with the unreduced LMIs, which
         # formulation "auto" keeps for them.
         if isinstance(g, Real) and g > strictness and not np.any(D11) \
-                and (dh_zero or _ELIMINATE_FREE.get()):
+                and (dh_zero or route.eliminate_free):
             # A fixed level (margin solves): a w column of LY whose entries below the Y rows
             # are constant with Dcl's column 0 (B_Y = B1 there: any column when Dhat = 0,
             # a column with D21 = 0 -- a road input -- when Dhat is free) and a z row of LX
@@ -678,20 +680,49 @@ def region_constraints(d: PlantPartition, v, region: PoleRegion) -> list:
 #: ``feedthrough="free"``; a switch for measurements.
 DHAT_ZERO_WHEN_D11_ZERO = True
 
-#: The ``feedthrough`` option of the `solve_lmi` call in progress (per thread / task).
-#: ``"free"`` keeps Dk a variable: the strictly proper K reaches the same gamma but not the
-#: same semi-active loop -- in the direct scheme a design that measures v_s wants a
-#: feedthrough (skyhook *is* a static v_s -> force gain); the tuned designs were tuned
-#: with Dk free and pin it (solver: {feedthrough: free}).
-_FEEDTHROUGH: contextvars.ContextVar[str] = contextvars.ContextVar("feedthrough", default="auto")
 FEEDTHROUGH_MODES = ("auto", "free")
 
-#: Whether the margin LMI with Dhat free is reduced by the exact Schur eliminations of
-#: `_lmi_constraints` (road columns, travel / tyre rows): set by `solve_lmi` for
-#: formulation="eliminated", and for "auto" with feedthrough="auto" (the default route,
-#: whose Dk-free solves no shipped design pins). "reduced", and "auto" with
-#: feedthrough="free", keep the form the pinned designs were recorded with.
-_ELIMINATE_FREE: contextvars.ContextVar[bool] = contextvars.ContextVar("eliminate_free", default=False)
+
+@dataclass(frozen=True)
+class LmiRoute:
+    """How the LMIs of one `solve_lmi` call are formed: passed down to every solve of
+    the call (`solve_min_gamma`, `solve_max_margin`); `solve_lmi` derives it from its
+    ``feedthrough`` and ``formulation`` options and the plant size.
+
+    Attributes
+    ----------
+    feedthrough : {"auto", "free"}
+        ``"auto"``: ``Dhat = Dk = 0`` when ``D11 = 0`` (see `_dhat_zero` and
+        `DHAT_ZERO_WHEN_D11_ZERO`); ``"free"``: Dk is a variable. The strictly proper K
+        reaches the same gamma but not the same semi-active loop -- in the direct scheme
+        a design that measures v_s wants a feedthrough (skyhook *is* a static v_s -> force
+        gain); the tuned designs were tuned with Dk free and pin it
+        (solver: {feedthrough: free}).
+    eliminate_free : bool
+        Reduce the margin LMI with Dhat free by the exact Schur eliminations of
+        `_lmi_constraints` (road columns, travel / tyre rows): formulation="eliminated",
+        and "auto" with feedthrough="auto" (the default route, whose Dk-free solves no
+        shipped design pins). "reduced", and "auto" with feedthrough="free", keep the form
+        the pinned designs were recorded with.
+    free_first : bool
+        The auto route on a plant above `AUTO_DK_ZERO_MAX_STATES` states: Dk free first,
+        Dk = 0 the retry if that K is unstable, margin gaps `AUTO_MARGIN_GAP_SETTINGS`.
+    """
+
+    feedthrough: str = "auto"
+    eliminate_free: bool = False
+    free_first: bool = False
+
+    def __post_init__(self):
+        if self.feedthrough not in FEEDTHROUGH_MODES:
+            raise ValueError(f"feedthrough must be one of {FEEDTHROUGH_MODES}, got {self.feedthrough!r}")
+
+    def with_feedthrough(self, feedthrough: str) -> "LmiRoute":
+        """The same route with another ``feedthrough``."""
+        return replace(self, feedthrough=feedthrough)
+
+
+_DEFAULT_ROUTE = LmiRoute()
 
 #: Largest plant (states) on which ``feedthrough="auto"`` solves with ``Dk = 0`` first. On a
 #: larger one it solves with Dk free first and with Dk = 0 only if that K is unstable: there a
@@ -712,11 +743,7 @@ AUTO_DK_ZERO_MAX_STATES = 16
 #: 1.62e5 -> 1.56e5, K stable.
 AUTO_MARGIN_GAP_SETTINGS = {"tol_gap_rel": 1e-2}
 
-#: Set by `solve_lmi` while the auto route solves a large plant with Dk free first.
-_FREE_FIRST: contextvars.ContextVar[bool] = contextvars.ContextVar("free_first", default=False)
-
-
-def _dhat_zero(d: PlantPartition) -> bool:
+def _dhat_zero(d: PlantPartition, route: LmiRoute | None = None) -> bool:
     """With ``D11 = 0`` (and D22 = 0, which the loop transformation provides) strictly
     proper controllers lose nothing: every level above the optimum is reached with
     ``Dk = 0`` (Doyle-Glover-Khargonekar-Francis 1989: the central controller is
@@ -725,17 +752,18 @@ def _dhat_zero(d: PlantPartition) -> bool:
     variables, and in the reduced form the w columns with ``B1 = 0`` (sensor
     noises) and the z rows with ``C1 = 0`` (control-force weights) decouple and
     are dropped (`_lmi_constraints`)."""
-    return _FEEDTHROUGH.get() == "auto" and DHAT_ZERO_WHEN_D11_ZERO and not np.any(d.D11)
+    route = _DEFAULT_ROUTE if route is None else route
+    return route.feedthrough == "auto" and DHAT_ZERO_WHEN_D11_ZERO and not np.any(d.D11)
 
 
-def _new_vars(d: PlantPartition, formulation: str, gamma) -> _Vars:
+def _new_vars(d: PlantPartition, formulation: str, gamma, route: LmiRoute | None = None) -> _Vars:
     n = d.n
     return _Vars(
         X=cp.Variable((n, n), symmetric=True, name="X"),
         Y=cp.Variable((n, n), symmetric=True, name="Y"),
         Bhat=cp.Variable((n, d.ny), name="Bhat"),
         Chat=cp.Variable((d.nu, n), name="Chat"),
-        Dhat=np.zeros((d.nu, d.ny)) if _dhat_zero(d) else cp.Variable((d.nu, d.ny), name="Dhat"),
+        Dhat=np.zeros((d.nu, d.ny)) if _dhat_zero(d, route) else cp.Variable((d.nu, d.ny), name="Dhat"),
         Ahat=cp.Variable((n, n), name="Ahat") if formulation == "full" else None,
         gamma=gamma,
     )
@@ -974,8 +1002,9 @@ def _open_loop_size(d: PlantPartition) -> float:
 
 def solve_min_gamma(d: PlantPartition, *, region: PoleRegion | None = None,
                     formulation: str = "auto", settings: dict | None = None,
-                    warn_inaccurate: bool = True) -> LmiSolution:
-    """Minimize gamma subject to the bounded-real LMI (scaled plant, D22 ignored).
+                    warn_inaccurate: bool = True, route: LmiRoute | None = None) -> LmiSolution:
+    """Minimize gamma subject to the bounded-real LMI (scaled plant, D22 ignored;
+    ``route``: how the LMIs are formed, see `LmiRoute`, None its defaults).
 
     The infimum is typically approached with ``||X||, ||Y|| -> inf`` and a
     singular coupling matrix, so Clarabel often ends "AlmostSolved"
@@ -1002,8 +1031,8 @@ def solve_min_gamma(d: PlantPartition, *, region: PoleRegion | None = None,
                       Bhat=None, Chat=None, Dhat=None, Ahat=None, gamma=gamma)
             cons = _projected_constraints(d, v)
         else:
-            v = _new_vars(d, formulation, gamma)
-            cons = _lmi_constraints(d, v, formulation, region)
+            v = _new_vars(d, formulation, gamma, route)
+            cons = _lmi_constraints(d, v, formulation, region, route=route)
         cons.append(_coupling(v, d.n) >> 0)
         v.psd_sizes.append(2 * d.n)
         problem = cp.Problem(cp.Minimize(gamma), cons)
@@ -1016,10 +1045,11 @@ def solve_min_gamma(d: PlantPartition, *, region: PoleRegion | None = None,
 
 def solve_max_margin(d: PlantPartition, gamma: float, cap: float, *,
                      region: PoleRegion | None = None, formulation: str = "auto",
-                     settings: dict | None = None, strictness: float = 0.0) -> LmiSolution:
+                     settings: dict | None = None, strictness: float = 0.0,
+                     route: LmiRoute | None = None) -> LmiSolution:
     """At a fixed level ``gamma`` maximize the coupling margin ``mu``:
     ``[[Y, I], [I, X]] >= mu I`` with ``X <= cap I``, ``Y <= cap I``, and the
-    bounded-real LMI ``<= -strictness I``.
+    bounded-real LMI ``<= -strictness I`` (``route``: see `LmiRoute`).
 
     Raises
     ------
@@ -1031,8 +1061,8 @@ def solve_max_margin(d: PlantPartition, gamma: float, cap: float, *,
     t0 = time.perf_counter()
     with CVXPY_LOCK:
         mu = cp.Variable(name="mu")
-        v = _new_vars(d, formulation, float(gamma))
-        cons = _lmi_constraints(d, v, formulation, region, strictness)
+        v = _new_vars(d, formulation, float(gamma), route)
+        cons = _lmi_constraints(d, v, formulation, region, strictness, route)
         I = np.eye(d.n)
         cons.append(_coupling(v, d.n) >> mu * np.eye(2 * d.n))
         v.psd_sizes.append(2 * d.n)
@@ -1197,15 +1227,9 @@ def solve_lmi(P, nmeas: int, ncon: int, *, feedthrough: str = "auto", **options)
     # the auto route on a large plant: Dk free first (see AUTO_DK_ZERO_MAX_STATES), Dk = 0 the retry
     free_first = (feedthrough == "auto" and DHAT_ZERO_WHEN_D11_ZERO and not np.any(data.D11)
                   and data.n > AUTO_DK_ZERO_MAX_STATES)
-    token = _FEEDTHROUGH.set("free" if free_first else feedthrough)
-    token_e = _ELIMINATE_FREE.set(eliminate)
-    token_f = _FREE_FIRST.set(free_first)
-    try:
-        return _solve_lmi(data, nmeas, ncon, **options)
-    finally:
-        _FREE_FIRST.reset(token_f)
-        _ELIMINATE_FREE.reset(token_e)
-        _FEEDTHROUGH.reset(token)
+    route = LmiRoute(feedthrough="free" if free_first else feedthrough, eliminate_free=eliminate,
+                     free_first=free_first)
+    return _solve_lmi(data, nmeas, ncon, route=route, **options)
 
 
 def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
@@ -1213,7 +1237,7 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
                formulation: str = "auto", scale: bool = True,
                solver_options: Mapping | None = None,
                time_limit: float | None = None, min_gamma: str = "auto",
-               stable_controller: bool = False) -> LmiDesign:
+               stable_controller: bool = False, route: LmiRoute | None = None) -> LmiDesign:
     """LMI synthesis and reconstruction of a full-order controller (no certificate).
 
     Parameters
@@ -1271,11 +1295,14 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
         feedthrough and at the raised levels ``(1 + backoff)^2`` and
         ``(1 + backoff)^4`` times ``gamma_opt`` until one is stable;
         `UnstableControllerError` (naming what was tried) if none is.
+    route : LmiRoute, optional
+        How the LMIs are formed (`solve_lmi` sets it); None: `LmiRoute`'s defaults.
 
     Returns
     -------
     LmiDesign
     """
+    route = _DEFAULT_ROUTE if route is None else route
     if isinstance(P, PlantPartition):
         data = P
     else:
@@ -1313,9 +1340,9 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
 
     solves = []
     # the large-plant auto route: the coupling margin to ~1 % (see AUTO_MARGIN_GAP_SETTINGS)
-    margin_settings = {**AUTO_MARGIN_GAP_SETTINGS, **settings} if _FREE_FIRST.get() else settings
+    margin_settings = {**AUTO_MARGIN_GAP_SETTINGS, **settings} if route.free_first else settings
 
-    def margin_solve(level, cap, fallback: bool):
+    def margin_solve(level, cap, fallback: bool, route: LmiRoute = route):
         """Margin solve, checked on the reconstructed closed loop: if it is
         unstable or its norm exceeds the level by more than 1e-4 (possible at
         the relaxed tolerances on ill-conditioned problems: measured LMI
@@ -1324,14 +1351,15 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
         keep the first solution when ``fallback`` (the certificate decides),
         else raise InfeasibleError."""
         sol = solve_max_margin(d0, level, cap, region=region, formulation=formulation,
-                               settings=margin_settings)
+                               settings=margin_settings, route=route)
         if _loop_meets_level(d0, sol, level):
             return sol
         solves.append(sol.stats)
         try:
             return solve_max_margin(d0, level, cap, region=region, formulation=formulation,
                                     settings=margin_settings,
-                                    strictness=10 * max(sol.lmi_max_eig, 1e-9 * level))
+                                    strictness=10 * max(sol.lmi_max_eig, 1e-9 * level),
+                                    route=route)
         except InfeasibleError as exc:
             if fallback:
                 return sol
@@ -1354,7 +1382,7 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
                                                  need_controller=backoff == 0)
         try:
             opt = solve_min_gamma(d0, region=region, settings=settings, warn_inaccurate=False,
-                                  formulation=min_formulation)
+                                  formulation=min_formulation, route=route)
         except SolverTimeLimitError:
             raise
         except NumericalError as exc:
@@ -1366,7 +1394,7 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
             try:
                 opt = solve_min_gamma(d0, region=region, warn_inaccurate=False,
                                       settings={**settings, "static_regularization_constant": 1e-7},
-                                      formulation=min_formulation)
+                                      formulation=min_formulation, route=route)
             except NumericalError as exc2:
                 raise NumericalError(f"{exc}; retried with static_regularization_constant=1e-7: "
                                      f"{exc2}") from exc
@@ -1385,7 +1413,7 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
         # solve fails.
         def rebalance():
             nonlocal d0, opt, balancing, gamma_opt
-            rebalanced = _balanced_resolve(d0, opt, region, settings, min_formulation)
+            rebalanced = _balanced_resolve(d0, opt, region, settings, min_formulation, route)
             if rebalanced is None:
                 return False
             d0, opt, balancing = rebalanced
@@ -1410,14 +1438,21 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
             # ladder: level (1 + backoff)^(2^k) gamma_opt, k = 0..3; for
             # gamma_opt ~ 0 the level is floored at 1e-4 of the open-loop size of
             # w -> z, with caps 1e3, 1e6 (x cap_factor) and that of the gamma_opt
-            # solution, then at 10x and 100x the floor.
+            # solution, then at 10x and 100x the floor, last at the floor with cap
+            # 1e9 (x cap_factor): the 16-state badly scaled plant of the random family
+            # (exact decoupling, gamma_opt ~ 4e-7; its unscaled twin solves at the first
+            # rung) failed every other rung -- infeasible up to cap 1e6, an inaccurate
+            # solve at 1e6, the iteration limit at the gamma_opt solution's 2.2e9 -- and
+            # solves there (certified 2.8e-5, ||K|| 50). Last, so that no plant solved
+            # by an earlier rung changes its controller.
             def make_ladder():
                 floor = _LEVEL_FLOOR * _open_loop_size(d0)
                 tiny = (1.0 + backoff) * gamma_opt < floor
                 cap = cap_factor * max(np.linalg.norm(opt.X, 2), np.linalg.norm(opt.Y, 2), 1.0)
                 if tiny:
                     return tiny, [(floor, cap_factor * 1e3), (floor, cap_factor * 1e6), (floor, cap),
-                                  (10 * floor, cap_factor * 1e3), (100 * floor, cap_factor * 1e3)]
+                                  (10 * floor, cap_factor * 1e3), (100 * floor, cap_factor * 1e3),
+                                  (floor, cap_factor * 1e9)]
                 return tiny, [((1.0 + backoff) ** (2 ** k) * gamma_opt, cap) for k in range(4)]
 
             tiny, ladder = make_ladder()
@@ -1474,7 +1509,8 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
                 opt = solve_min_gamma(d0, region=region, settings=settings,
                                       warn_inaccurate=False,
                                       formulation=_min_gamma_formulation(
-                                          formulation_option, region, need_controller=False))
+                                          formulation_option, region, need_controller=False),
+                                      route=route)
             except (InfeasibleError, NumericalError) as exc2:
                 raise InfeasibleError(f"target gamma={level:.6g} is not achievable: {exc}; the "
                                       f"minimum-gamma problem failed too: {exc2}") from exc
@@ -1497,14 +1533,14 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
         solves.append(sol.stats)
 
     K, cond = finish_controller(d0, ds, sc, sol)
-    dk_zero = isinstance(sol.Dhat, np.ndarray) and _dhat_zero(d0)
+    dk_zero = isinstance(sol.Dhat, np.ndarray) and _dhat_zero(d0, route)
     tried = []
-    free_first = _FREE_FIRST.get()
+    free_first = route.free_first
     if final_cap is not None and unstable_poles(K) and (dk_zero or stable_controller or free_first):
         K, cond, sol, level, dk_zero = _stabilize(
             d0, ds, sc, K, cond, sol, level, gamma_opt, backoff, final_cap, dk_zero,
             margin_solve, solves, tried, ladder=stable_controller and gamma is None,
-            retry_zero=free_first)
+            retry_zero=free_first, route=route)
     if stable_controller and unstable_poles(K):
         p = np.linalg.eigvals(K.A)
         raise UnstableControllerError(
@@ -1525,7 +1561,7 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
 
 def _stabilize(d0: PlantPartition, ds: PlantPartition, sc: Scaling, K, cond, sol, level,
                gamma_opt, backoff, cap, dk_zero, margin_solve, solves: list, tried: list,
-               ladder: bool, retry_zero: bool = False):
+               ladder: bool, retry_zero: bool = False, route: LmiRoute = _DEFAULT_ROUTE):
     """Re-solves for a stable controller after the margin solve gave an unstable K.
 
     Why K comes out unstable (measured on the shipped 6-axle weights, both halves,
@@ -1565,16 +1601,14 @@ def _stabilize(d0: PlantPartition, ds: PlantPartition, sc: Scaling, K, cond, sol
     tried.append(f"gamma={level:.6g}, Dk {'0' if dk_zero else 'free'}: {best[0]} unstable "
                  f"pole(s)")
     for lvl, zero in attempts:
-        token = _FEEDTHROUGH.set("auto" if zero else "free")
         try:
-            sol2 = margin_solve(lvl, cap, fallback=False)
+            sol2 = margin_solve(lvl, cap, fallback=False,
+                                route=route.with_feedthrough("auto" if zero else "free"))
         except SolverTimeLimitError:
             raise
         except (InfeasibleError, NumericalError) as exc:
             tried.append(f"gamma={lvl:.6g}, Dk {'0' if zero else 'free'}: {str(exc)[:160]}")
             continue
-        finally:
-            _FEEDTHROUGH.reset(token)
         solves.append(sol2.stats)
         try:
             K2, cond2 = finish_controller(d0, ds, sc, sol2)
@@ -1668,7 +1702,7 @@ def _riccati_margin(d0: PlantPartition, backoff: float, cap_factor: float, regio
 
 
 def _balanced_resolve(d: PlantPartition, opt: LmiSolution, region, settings: dict,
-                      formulation: str):
+                      formulation: str, route: LmiRoute | None = None):
     """Minimum-gamma re-solve in the balanced coordinates of ``opt`` (see
     `balance_coupling`) when cond(X) or cond(Y) exceeds `_BALANCE_COND`.
 
@@ -1683,7 +1717,7 @@ def _balanced_resolve(d: PlantPartition, opt: LmiSolution, region, settings: dic
         T, T_inv, _ = balance_coupling(opt.X, opt.Y)
         db = transform_states(d, T, T_inv)
         opt_b = solve_min_gamma(db, region=region, settings=settings, warn_inaccurate=False,
-                                formulation=formulation)
+                                formulation=formulation, route=route)
     except SolverTimeLimitError:
         raise
     except (InfeasibleError, NumericalError):

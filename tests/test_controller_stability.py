@@ -103,11 +103,7 @@ def test_free_feedthrough_margin_lmi_keeps_its_full_form():
     ds = L.apply_scaling(d, sc)
     d0 = ds.replace(D22=np.zeros_like(ds.D22))
     level = 1.05 * riccati_gamma_opt(d0, start=L._open_loop_size(d0)).gamma
-    token = L._FEEDTHROUGH.set("free")
-    try:
-        sol = L.solve_max_margin(d0, level, 1e4)
-    finally:
-        L._FEEDTHROUGH.reset(token)
+    sol = L.solve_max_margin(d0, level, 1e4, route=L.LmiRoute(feedthrough="free"))
     n, nw, nz = d0.n, d0.nw, d0.nz
     assert sol.stats.psd_sizes[:2] == (n + nw + nz, n + nw + nz)
     assert np.any(sol.Dhat != 0)
@@ -273,3 +269,19 @@ def test_eliminated_formulation_with_a_pole_region_is_refused_by_name():
 
     with pytest.raises(ValueError, match="formulation='eliminated' cannot impose pole_region"):
         solve_lmi(parity_violating_plant(), 1, 1, formulation="eliminated", pole_region={"min_decay": 1.0})
+
+
+def test_lmi_route_is_explicit_and_validated():
+    """The route of a `solve_lmi` call is one object passed down to every solve (no hidden
+    per-thread state): a retry with the other feedthrough keeps the rest of the route, and a
+    feedthrough that does not exist is refused by name."""
+    from synthesis import lmi as L
+
+    route = L.LmiRoute(feedthrough="free", eliminate_free=True, free_first=True)
+    retry = route.with_feedthrough("auto")
+    assert (retry.feedthrough, retry.eliminate_free, retry.free_first) == ("auto", True, True)
+    assert L.LmiRoute() == L.LmiRoute(feedthrough="auto", eliminate_free=False, free_first=False)
+    with pytest.raises(ValueError, match="feedthrough must be one of"):
+        L.LmiRoute(feedthrough="zero")
+    d = _quarter_car_partition()
+    assert L._dhat_zero(d) and L._dhat_zero(d, L.LmiRoute()) and not L._dhat_zero(d, route)
