@@ -280,3 +280,25 @@ def test_larger_random_plants_match_slycot(size):
     design = solve_lmi(P, ny, nu)
     assert design.gamma_opt == pytest.approx(g_s, rel=5e-3)
     assert certify(P, design.K, ny, nu, design.gamma).certified
+
+
+@pytest.mark.slow
+def test_badly_scaled_exact_decoupling_plant_solves():
+    """The random family's 16-state badly scaled plant (experiments.benchmarks.synth_family) is an
+    exact-decoupling problem: slycot SB10AD's controller on its unscaled twin reaches 1.3e-11, so
+    gamma_opt ~ 0 and the back-off runs at the floor level (1e-4 of the open-loop size). Every
+    earlier rung of the tiny-gamma ladder fails on it (infeasible up to cap 1e6, the iteration
+    limit at the gamma_opt solution's cap); the last one (cap 1e9) solves it. Certified by
+    `hinfsyn`'s independent certificate at the level it reports."""
+    import warnings
+
+    from experiments.benchmarks.synth_family import family
+    from synthesis import SynthesisWarning, hinfsyn
+
+    kind, n, ny, nu, P = family(sizes=(16,), classes=("badly_scaled",))[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SynthesisWarning)
+        res = hinfsyn(P, ny, nu)
+    assert res.certificate.certified
+    assert res.gamma_opt < 1e-3 * res.gamma        # gamma_opt ~ 0: designed at the floor level
+    assert res.certified_norm <= res.gamma * (1 + 1e-3)
