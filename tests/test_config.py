@@ -59,8 +59,10 @@ def test_minimal_experiment_gets_documented_defaults(tmp_path):
 
 
 #: Shipped-experiment controllers whose build synthesizes a slow K (the 6-axle design: ~20 s on
-#: 2 cores); the default test builds everything else, the slow test below builds these.
-SLOW_TO_BUILD = {"six_axle_comfort.yaml": ("Hinf",), "six_axle_iso_c_bound.yaml": ("Hinf", "Hinf_tuned")}
+#: 2 cores; the two tuned quarter-car designs of the LQ comparison: ~10 s together); the default test
+#: builds everything else, the slow test below builds these.
+SLOW_TO_BUILD = {"six_axle_comfort.yaml": ("Hinf",), "six_axle_iso_c_bound.yaml": ("Hinf", "Hinf_tuned"),
+                 "quarter_car_tuned_vs_lq.yaml": ("Hinf_tuned_direct", "Mixed_tuned_direct")}
 
 
 @pytest.mark.parametrize("path", sorted(CONFIG_DIR.glob("*.yaml")), ids=lambda p: p.name)

@@ -13,6 +13,7 @@ import pytest
 from experiments.discrete_comparison import compare_discrete, format_comparison
 
 
+@pytest.mark.slow  # ~13 s: two syntheses and two loop simulations; `semiactive bench synth --discrete` runs it too
 def test_quarter_car_at_200_hz():
     rows = compare_discrete("quarter_car", (200.0,), duration=0.5, engine="numpy")
     assert [r.method for r in rows] == ["tustin", "dhinfsyn"]

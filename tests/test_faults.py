@@ -108,6 +108,7 @@ def test_run_killed_at_each_write_step_leaves_one_complete_output(tmp_path, step
     _run_kill_case(tmp_path, step)
 
 
+@pytest.mark.slow  # ~17 s: two real runs side by side
 def test_two_concurrent_runs_into_one_new_folder_end_with_one_complete_output(tmp_path):
     old, new = _experiments(tmp_path)
     output = tmp_path / "out"

@@ -215,7 +215,8 @@ def held_command_controller(plant, damper, record):
     return controller
 
 
-@pytest.mark.parametrize("engine", ["numpy", "casadi"])
+# the NumPy engine takes ~9 s here (the CasADi one ~1 s); the engines' agreement is tested elsewhere
+@pytest.mark.parametrize("engine", [pytest.param("numpy", marks=pytest.mark.slow), "casadi"])
 def test_without_bounds_a_held_command_follows_the_model_to_first_order(engine, record, design):
     ideal = IdealForceActuator()
     loop = model_loop(CAR, design.K, design.c_nom)
@@ -309,7 +310,8 @@ def skyhook_like_record(vehicle, reverse=False) -> ControllerRecord:
                             output_names=outputs, c_nom=5000.0, plant_name=vehicle.name)
 
 
-@pytest.mark.parametrize("engine", ["casadi", "numpy"])
+# the NumPy engine takes ~7 s on this 2-axle vehicle; the CasADi run checks the same property by default
+@pytest.mark.parametrize("engine", ["casadi", pytest.param("numpy", marks=pytest.mark.slow)])
 def test_one_controller_for_all_corners_of_a_vehicle(engine):
     vehicle = MultiAxleVehicle.paper_six_axle()
     road = CosineBump(0.04, 2.0, 1.0, 10.0, track="left")

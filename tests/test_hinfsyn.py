@@ -397,6 +397,8 @@ def _fuzz_plants(seed, count, max_states):
         yield kind, control.ss(A, B, C, D), ny, nu
 
 
+# ~25 s: `semiactive bench synth --random` runs the larger family; test_lmi keeps a random slycot check by default
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore::synthesis.checks.SynthesisWarning")
 def test_random_small_plants_all_certified():
     # Regression for the fuzz that found: the own bisection underestimating a
@@ -449,8 +451,10 @@ def _quarter_car_variant(performance_weight=None, noise_factor=1.0, first_versio
 
 
 @pytest.mark.parametrize("variant, backoff", [
-    (dict(performance_weight={"wk": {"gain": 0.3}}), 0.01),
-    (dict(performance_weight={"wk": {"gain": 1.0}}, noise_factor=10.0, first_version=True), 0.01),
+    # 10-15 s each: the default run keeps the hardest case (the third, with the retry) only
+    pytest.param(dict(performance_weight={"wk": {"gain": 0.3}}), 0.01, marks=pytest.mark.slow),
+    pytest.param(dict(performance_weight={"wk": {"gain": 1.0}}, noise_factor=10.0, first_version=True), 0.01,
+                 marks=pytest.mark.slow),
     # Wk x3: the first minimum-gamma solve failed outright (Clarabel "failed"); it now
     # retries with a stronger static regularization and balances from that rough solution
     (dict(performance_weight={"wk": {"gain": 3.0}}), 0.01),

@@ -109,6 +109,7 @@ def test_thread_pool_gives_the_serial_rows(serial_grid):
     assert comparable(threaded) == comparable(serial_grid)
 
 
+@pytest.mark.slow  # ~9 s of process start-up; the thread-pool and Dask executors are checked by default
 def test_process_pool_gives_the_serial_rows(serial_grid):
     with process_pool(max_workers=2) as executor:  # forkserver; plain fork of this process can hang
         parallel = run_grid(executor=executor)

@@ -232,6 +232,7 @@ def test_assembled_controller_is_certified_on_the_full_plant(two_axle, mirror_de
     np.testing.assert_array_equal(np.asarray(again.D), np.asarray(result.K.D))
 
 
+@pytest.mark.slow  # ~10 s: a second mirror synthesis in worker processes
 def test_serial_and_parallel_solves_agree(two_axle, mirror_design):
     import inspect
     import multiprocessing

@@ -285,6 +285,7 @@ def _finished(db: Path) -> int:
         return 0
 
 
+@pytest.mark.slow  # ~20 s in subprocesses; test_resume_requeues_interrupted_trials_... covers resume by default
 def test_sigkill_then_resume_ends_with_the_budget(tmp_path):
     path = write_tune_file(tmp_path, budget={"trials": 6}, validate_top=0)
     out = tmp_path / "out"
