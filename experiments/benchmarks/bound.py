@@ -92,6 +92,11 @@ LEVERS: tuple[tuple[float, str, dict, tuple[int, int] | None], ...] = (
     (0.25, "passive", {"max_iter": 400, "mu_init": 1e-5}, None),
     (0.25, "passive", {"max_iter": 400, "mu_strategy": "adaptive", "mu_oracle": "probing"}, None),
     (0.25, "passive", {"max_iter": 400, "tol": 1e-6, "mu_init": 1e-4}, None),
+    # sixth session: the linear solver, the fraction-to-boundary rule, the multiplier step, the barrier's decrease
+    (0.25, "passive", {"max_iter": 400, "linear_solver": "spral"}, None),
+    (0.25, "passive", {"max_iter": 400, "tau_min": 0.999}, None),
+    (0.25, "passive", {"max_iter": 400, "alpha_for_y": "full"}, None),
+    (0.25, "passive", {"max_iter": 400, "mu_superlinear_decrease_power": 1.2, "mu_linear_decrease_factor": 0.1}, None),
     (0.5, "passive", {"max_iter": 300}, None),
     (0.5, "skyhook_cmax", {"max_iter": 200}, None),
     (0.5, "passive", {"max_iter": 200}, (200, 125)),
