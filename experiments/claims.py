@@ -34,7 +34,8 @@ PAPER_METRICS = {"rms_accel": 0, "absorbed_power_paper": 1}
 CONTROLLER_DISPLAY = {"Passive": "Passive", "ADD": "ADD", "PDD": "PDD", "Hinf": "H∞",
                       "Hinf_direct": "H∞ direct (clipped)", "Hinf_tuned": "H∞ (tuned)",
                       "Hinf_direct_tuned": "H∞ direct (tuned)", "Hinf_tuned_six_axle": "H∞ (tuned)",
-                      "Hinf_mixed": "H∞ mixed H2/H∞", "Hinf_mixed_tuned": "H2/H∞ direct (tuned)"}
+                      "Hinf_mixed": "H∞ mixed H2/H∞", "Hinf_mixed_tuned": "H2/H∞ direct (tuned)",
+                      "Hinf_direct_tuned_six_axle": "H∞ direct (tuned)"}
 #: The four controllers of the paper (the claims are about them).
 PAPER_CONTROLLERS = ("Passive", "ADD", "PDD", "Hinf")
 

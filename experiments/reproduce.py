@@ -54,12 +54,14 @@ SHIPPED_DESIGNS = {"quarter_car": "quarter_car", "six_axle": "six_axle"}
 #: Further H-infinity controllers: results.json label -> (vehicle, shipped weights name, scheme); the label's
 #: design runs beside the shipped H-inf. The *_tuned ones were found by a shipped tune file
 #: (experiments/configs/tune/); Hinf_mixed is the mixed H2/H-inf design (synthesis.mixed, issue 10), Hinf_mixed_tuned
-#: a mixed design tuned in the direct scheme (experiments/configs/tune/quarter_car_mixed_direct.yaml).
+#: a mixed design tuned in the direct scheme (experiments/configs/tune/quarter_car_mixed_direct.yaml),
+#: Hinf_direct_tuned_six_axle the 6-axle design tuned in the direct scheme (six_axle_direct_refine.yaml).
 TUNED_DESIGNS = {
     "Hinf_tuned": ("quarter_car", "quarter_car_tuned", "model_following"),
     "Hinf_direct_tuned": ("quarter_car", "quarter_car_tuned_direct", "direct"),
     "Hinf_mixed_tuned": ("quarter_car", "quarter_car_tuned_mixed", "direct"),
     "Hinf_tuned_six_axle": ("six_axle", "six_axle_tuned", "model_following"),
+    "Hinf_direct_tuned_six_axle": ("six_axle", "six_axle_tuned_direct", "direct"),
     "Hinf_mixed": ("quarter_car", "quarter_car_mixed", "model_following"),
 }
 

@@ -176,7 +176,7 @@ def test_reproduce_quick_killed_at_each_write_step_leaves_one_complete_output(tm
     design = _small_design(tmp_path)
     output = tmp_path / "out"
     base = ["reproduce", "--quick", "-q", "--design", f"six_axle={design}", "--design", f"six_axle_vs={design}",
-            "--design", f"six_axle_tuned={design}",
+            "--design", f"six_axle_tuned={design}", "--design", f"six_axle_tuned_direct={design}",
             "--no-inertia-band", "-o", str(output)]
     cache = tmp_path / "cache"
     assert _command(base, cache=cache).returncode == 0

@@ -106,7 +106,7 @@ def quick_run(tmp_path_factory):
     output = root / "out"
     status = main(["reproduce", "-o", str(output), "--quick", "--cache-dir", str(root / "cache"),
                    "--design", f"six_axle={design}", "--design", f"six_axle_vs={design}",
-                   "--design", f"six_axle_tuned={design}",
+                   "--design", f"six_axle_tuned={design}", "--design", f"six_axle_tuned_direct={design}",
                    "--no-inertia-band", "-q"])
     assert status == 0
     return output, root

@@ -330,12 +330,40 @@ def test_shipped_tune_files_are_valid(path):
     objectives = parse_objectives(config.objectives, labels)
     parse_constraints(config.constraints, labels)
     # issue 14: comfort is tuned against the best causal law (an objective may also target the paper's
-    # own comparison, e.g. the 6-axle refinement's worst absorbed power against PDD, issue 8)
-    assert objectives[0].reference == BEST_CAUSAL
+    # own comparison, e.g. the 6-axle refinements' worst pitch, absorbed power, travel against PDD, issue 8)
+    assert all(o.reference == BEST_CAUSAL for o in objectives if o.metric == "rms_accel")
     assert all(o.reference in (BEST_CAUSAL, "PDD") for o in objectives)
     assert parameters and config.validation_roads  # held-out roads are declared
     tuning = {road.name for road in config.roads}
     assert not tuning & {road.name for road in config.validation_roads}
+    # and no held-out road is a tuning road under another name (same class, speed and seed)
+    def key(road):
+        return tuple(getattr(road, field, None) for field in ("kind", "road_class", "speed", "seed"))
+
+    assert not {key(road) for road in config.roads} & {key(road) for road in config.validation_roads}
+
+
+def test_shipped_six_axle_direct_design_is_its_studys_trial():
+    # issue 8: synthesis/designs/six_axle_tuned_direct.yaml is trial 5 of six_axle_direct_refine.yaml
+    # (its record); schema and provenance only -- synthesizing the 6-axle K takes minutes (semiactive
+    # run experiments/configs/six_axle_tuned_direct.yaml measures it against PDD on every road)
+    from experiments.commands.tune import load_tune
+    from experiments.reproduce import TUNED_DESIGNS, shipped_tuned_designs
+
+    path = shipped_design("six_axle_tuned_direct")
+    spec = load_design(path)
+    config, _ = load_tune(REPO / "experiments" / "configs" / "tune" / "six_axle_direct_refine.yaml")
+    assert load_design(config.weights).plant == spec.plant and spec.structure == "mirror"
+    assert {m.output for m in spec.measurements} == {"x_def", "v_def", "v_s"}
+    # the route it was tuned with (the default route gives another K at the same gamma)
+    assert (spec.solver["min_gamma"], spec.solver["feedthrough"]) == ("auto", "free")
+    assert "trial 5 of 8 finished" in path.read_text()
+    assert TUNED_DESIGNS["Hinf_direct_tuned_six_axle"] == ("six_axle", "six_axle_tuned_direct", "direct")
+    assert shipped_tuned_designs()["Hinf_direct_tuned_six_axle"] == path
+    # reproduce's 6-axle ISO C coherent road is one of the study's held-out roads, not a tuning road
+    reproduce_road = ("iso8608", "C", 20.0, 2)
+    held_out = {(r.kind, r.road_class, r.speed, r.seed) for r in config.validation_roads if r.kind == "iso8608"}
+    assert reproduce_road in held_out
 
 
 def test_bad_validation_roads_name_the_field():
