@@ -648,6 +648,9 @@ font-size: 1.1rem; } div.callout ul { margin: 0.2rem 0; padding-left: 1.2rem; }
 div.callout ul.verdicts { padding-left: 0; }
 details { margin: 0.4rem 0 0.9rem; border: 1px solid #d0d7de; border-radius: 4px; padding: 0.3rem 0.7rem; }
 details > summary { cursor: pointer; font-weight: 600; }
+/* a laptop window (1000 px): the 13-column headline ratio tables fit without a scroll bar */
+@media (max-width: 75rem) { table { font-size: 0.75rem; } th, td { padding: 0.15rem 0.25rem; }
+.sym { margin-right: 0.15rem; } }
 """
 
 
