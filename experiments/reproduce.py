@@ -325,9 +325,10 @@ class ScenarioOutcome:
         Controller label -> what it reads.
     reference_verdicts : tuple of experiments.baselines.ReferenceVerdict
         The claims checked against the best causal law (empty without baselines).
-    tuned_verdicts : tuple of ClaimVerdict
-        The same claims with the tuned H-infinity in the paper's scheme in the
-        place of the shipped one (empty when no tuned design is simulated).
+    tuned_verdicts : Mapping[str, tuple of ClaimVerdict]
+        Label of each simulated tuned H-infinity design (the paper's scheme
+        first) -> the same claims with it in the place of the shipped one
+        (:func:`tuned_claim_sets`; empty when no tuned design is simulated).
     """
 
     scenario: Scenario
@@ -338,7 +339,7 @@ class ScenarioOutcome:
     frequency: tuple[Any, ...] = ()
     information: Mapping[str, Any] = field(default_factory=dict)
     reference_verdicts: tuple[Any, ...] = ()
-    tuned_verdicts: tuple[ClaimVerdict, ...] = ()
+    tuned_verdicts: Mapping[str, tuple[ClaimVerdict, ...]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -521,13 +522,33 @@ def tuned_claims(metrics: Mapping[str, Mapping[str, float]], vehicle: str, road:
     The tuned design is the vehicle's model-following entry of
     :data:`TUNED_DESIGNS`; empty when it was not simulated.
     """
+    sets = tuned_claim_sets(metrics, vehicle, road)
+    return next((verdicts for label, verdicts in sets.items() if TUNED_DESIGNS[label][2] == "model_following"), ())
+
+
+def tuned_claim_sets(metrics: Mapping[str, Mapping[str, float]], vehicle: str,
+                     road: str) -> dict[str, tuple[ClaimVerdict, ...]]:
+    """The paper's claims checked with each tuned H-infinity design in turn in the place of the shipped one.
+
+    Returns
+    -------
+    dict
+        results.json label of every simulated tuned design of ``vehicle``
+        (:data:`TUNED_DESIGNS` entries with "tuned" in the label, in that
+        order: the paper's scheme first) -> the claims' verdicts with that
+        design's metrics as H-infinity's. Which scheme reaches the paper's
+        numbers is the question issue 8 asks, so every tuned design gets its
+        own verdicts, not only the paper-scheme one.
+    """
     labels = [label for label, (owner, _, scheme) in TUNED_DESIGNS.items()
-              if owner == vehicle and scheme == "model_following" and label in metrics and "tuned" in label]
-    if not labels:
-        return ()
-    swapped = {label: values for label, values in metrics.items() if label != "Hinf"}
-    swapped["Hinf"] = metrics[labels[0]]
-    return tuple(evaluate_claims(swapped, vehicle, road))
+              if owner == vehicle and label in metrics and "tuned" in label]
+    labels.sort(key=lambda label: TUNED_DESIGNS[label][2] != "model_following")  # stable: the paper's scheme first
+    sets = {}
+    for label in labels:
+        swapped = {other: values for other, values in metrics.items() if other != "Hinf"}
+        swapped["Hinf"] = metrics[label]
+        sets[label] = tuple(evaluate_claims(swapped, vehicle, road))
+    return sets
 
 
 def _law_key(controller: Any) -> Any:
@@ -757,8 +778,8 @@ def reproduce(settings: ReproduceSettings | None = None, *, log: Callable[[str],
                 display=lambda label: labels.get(label, label)))
         outcomes.append(ScenarioOutcome(scenario, metrics, figure_paths, saturation, tuple(verdicts), curves,
                                         information=information, reference_verdicts=reference,
-                                        tuned_verdicts=tuned_claims(metrics, scenario.design_vehicle,
-                                                                    scenario.road_name)))
+                                        tuned_verdicts=tuned_claim_sets(metrics, scenario.design_vehicle,
+                                                                        scenario.road_name)))
         del results
     timings["simulations"] = simulate_seconds
     timings["figures"] = figure_seconds

@@ -214,7 +214,8 @@ def _bottom_line(outcome: Any, name: Any) -> str:
            + "; ".join(parts) + "."
 
 
-def _verdict_summary(outcomes: Sequence[Any], vehicle: str) -> VerdictItem | None:
+def _verdict_summary(outcomes: Sequence[Any], vehicle: str,
+                     name: Any = lambda label: label) -> VerdictItem | None:
     from experiments.claims import DIRECTION_ONLY, DOES_NOT_HOLD, HOLDS
 
     own = [o for o in outcomes if o.scenario.vehicle == vehicle and o.scenario.paper_table]
@@ -227,7 +228,16 @@ def _verdict_summary(outcomes: Sequence[Any], vehicle: str) -> VerdictItem | Non
     return VerdictItem(f"{counts[HOLDS]} of {n} hold", (
         f"the paper's {_VEHICLE_WORDS.get(vehicle, vehicle).lower()} claims on the {_road_word(own[0])}: "
         f"✔ {counts[HOLDS]} hold, ◐ {counts[DIRECTION_ONLY]} in direction only, ✘ {counts[DOES_NOT_HOLD]} "
-        "do not hold"), tone)
+        "do not hold" + _tuned_counts(own[0], name)), tone)
+
+
+def _tuned_counts(outcome: Any, name: Any) -> str:
+    """"; with a tuned H-inf in its place: <design> k of n, ..." for the tuned designs simulated, else ""."""
+    from experiments.claims import HOLDS
+
+    parts = [f"{name(label)} {sum(1 for v in verdicts if v.verdict == HOLDS)} of {len(verdicts)}"
+             for label, verdicts in outcome.tuned_verdicts.items() if verdicts]
+    return f"; with a tuned H∞ in its place: {', '.join(parts)}" if parts else ""
 
 
 def build_report(output: Any) -> Report:
@@ -255,7 +265,7 @@ def build_report(output: Any) -> Report:
     # -- first screen: the bottom line and the headline figures
     items: list[Any] = [_bottom_line(o, name) for o in main]
     for vehicle in vehicles:
-        summary = _verdict_summary(outcomes, vehicle)
+        summary = _verdict_summary(outcomes, vehicle, name)
         if summary is not None:
             items.append(summary)
     report.callout("Bottom line", items)
@@ -333,16 +343,20 @@ def build_report(output: Any) -> Report:
                 cells.append(verdict_cell(verdict.verdict, verdict.explanation) if verdict else Cell("-"))
             rows.append((claim.key, f"{claim.statement} ({claim.source})", *cells))
         claims.table(header, rows, caption=f"{_VEHICLE_WORDS.get(vehicle, vehicle)}: verdicts on every road")
-        if any(o.tuned_verdicts for o in own):
+        # one table per tuned design (the paper's scheme first, shown; the direct-scheme ones folded)
+        tuned_labels = list(dict.fromkeys(label for o in own for label in o.tuned_verdicts))
+        for index, tuned in enumerate(tuned_labels):
             rows = []
             for claim in (c for c in CLAIMS if c.vehicle == vehicle):
                 cells = []
                 for o in own:
-                    verdict = next((v for v in o.tuned_verdicts if v.claim.key == claim.key), None)
+                    verdict = next((v for v in o.tuned_verdicts.get(tuned, ()) if v.claim.key == claim.key), None)
                     cells.append(verdict_cell(verdict.verdict, verdict.explanation) if verdict else Cell("-"))
                 rows.append((claim.key, f"{claim.statement} ({claim.source})", *cells))
-            claims.table(header, rows, caption=f"{_VEHICLE_WORDS.get(vehicle, vehicle)}: the same claims with "
-                                               "H∞ (tuned) in the place of H∞ (shipped weights)")
+            caption = (f"{_VEHICLE_WORDS.get(vehicle, vehicle)}: the same claims with {name(tuned)} in the place "
+                       "of H∞ (shipped weights)")
+            holder = claims if index == 0 else claims.details(caption)
+            holder.table(header, rows, caption=caption)
     band = [o for o in outcomes if o.scenario.vehicle != o.scenario.design_vehicle]
     if band:
         nominal = next((o for o in outcomes if o.scenario.vehicle == "six_axle" and o.scenario.paper_table), None)

@@ -25,7 +25,8 @@ from experiments.baselines import CLASSICAL_FAMILY
 from experiments.cli import main
 from experiments.metrics import METRIC_UNITS
 from experiments.claims import CLAIMS, PAPER_TABLES, evaluate_claims
-from experiments.reproduce import OPTIMAL_CONTROL_ENTRIES, TUNED_DESIGNS, shipped_tuned_designs, tuned_claims
+from experiments.reproduce import (OPTIMAL_CONTROL_ENTRIES, TUNED_DESIGNS, shipped_tuned_designs, tuned_claim_sets,
+                                  tuned_claims)
 from experiments.claims import paper_improvement as _paper_improvement
 from experiments.results import read_results
 
@@ -165,9 +166,10 @@ def test_report_gives_a_computed_verdict_for_every_claim(quick_run):
         n_roads = len({r.road for r in results.runs if r.vehicle == claim.vehicle})
         road = "paper_figure5" if claim.vehicle == "quarter_car" else "paper_figure9"
         metrics = {r.controller: dict(r.metrics) for r in results.select(vehicle=claim.vehicle, road=road)}
-        tuned = tuned_claims(metrics, claim.vehicle, road)
-        assert len(rows) == (2 if tuned else 1), claim.key  # the shipped H-inf, then the tuned one
-        for row, checked in zip(rows, (evaluate_claims(metrics, claim.vehicle, road), tuned)):
+        tuned = tuned_claim_sets(metrics, claim.vehicle, road)
+        # the shipped H-inf, then each tuned design in its place (paper's scheme first)
+        assert len(rows) == 1 + len(tuned), claim.key
+        for row, checked in zip(rows, (evaluate_claims(metrics, claim.vehicle, road), *tuned.values())):
             verdicts = re.findall(r"\*\*(holds|direction only|does not hold)\*\*", row)
             assert len(verdicts) == n_roads, row  # the paper's stand-in road and the ISO roads
             # the verdict on the stand-in road follows from results.json
@@ -283,6 +285,16 @@ def test_tuned_claims_put_the_tuned_design_in_the_place_of_hinf():
     assert tuned["qc_hinf_pdd_rms"].verdict == "holds" and tuned["qc_hinf_pdd_rms"].measured == pytest.approx(0.12)
     assert tuned["qc_hinf_pdd_ap"].verdict == "direction only"  # 1.7 % < the claimed 23 %
     assert tuned_claims({k: v for k, v in metrics.items() if k != "Hinf_tuned"}, "quarter_car", "r") == ()
+    # every tuned design gets its own verdicts, the paper's scheme first: the direct-scheme one here wins by 20 %
+    # on RMS (2.4 vs PDD's 3.0) and by 10 % on absorbed power (5.4 vs 6.0; the paper claims 23 %)
+    metrics["Hinf_direct_tuned"] = {"rms_accel": 2.4, "absorbed_power_paper": 5.4, "switches_per_s": 50.0}
+    sets = tuned_claim_sets(metrics, "quarter_car", "r")
+    assert list(sets) == ["Hinf_tuned", "Hinf_direct_tuned"]
+    assert {v.claim.key: v for v in sets["Hinf_tuned"]} == tuned
+    direct = {v.claim.key: v for v in sets["Hinf_direct_tuned"]}
+    assert direct["qc_hinf_pdd_rms"].verdict == "holds" and direct["qc_hinf_pdd_rms"].measured == pytest.approx(0.2)
+    assert direct["qc_hinf_pdd_ap"].verdict == "direction only"
+    assert tuned_claim_sets({k: v for k, v in metrics.items() if "tuned" not in k}, "quarter_car", "r") == {}
 
 
 @pytest.mark.slow  # a 6-axle synthesis and five 90-state certificates (~40 s here)
