@@ -388,6 +388,34 @@ def test_bench_command_targets_and_errors(capsys):
         main(["bench", "sim", "--repeats", "-1"])
 
 
+def test_bench_synth_random_backoff_is_validated_and_passed_through(capsys, monkeypatch):
+    from experiments.benchmarks import synth_family
+    from experiments.cli import main
+
+    seen = []
+    monkeypatch.setattr(synth_family, "bench_family", lambda **options: seen.append(options) or [])
+    for bad in ("-0.01", "nan", "inf", "half"):
+        with pytest.raises(SystemExit):
+            main(["bench", "synth", "--random", "--backoff", bad])
+        assert "--backoff" in capsys.readouterr().err
+    assert main(["bench", "synth", "--backoff", "0.005"]) == 2      # not without --random
+    assert "--backoff applies only to `bench synth --random`" in capsys.readouterr().err
+    assert main(["bench", "sim", "--backoff", "0.005"]) == 2
+    assert "not to `bench sim`" in capsys.readouterr().err
+    assert seen == []
+    assert main(["bench", "synth", "--random", "--backoff", "0.005"]) == 0
+    assert "backoff=0.005" in capsys.readouterr().out
+    assert main(["bench", "synth", "--random"]) == 0                  # default: hinfsyn's own
+    assert seen == [{"backoff": 0.005}, {}]
+    # the Python API names the option too (a bad value must not become a per-plant failure)
+    for bad in (-1.0, float("nan"), True, "0.01"):
+        with pytest.raises(ValueError, match="backoff must be a finite number >= 0"):
+            synth_family.check_backoff(bad)
+    monkeypatch.undo()
+    with pytest.raises(ValueError, match="backoff must be"):
+        synth_family.bench_family(sizes=(2,), classes=("regular",), backoff=-0.1)
+
+
 @pytest.mark.slow
 def test_bench_sim_runs_and_reports_targets(capsys):
     from experiments.cli import main

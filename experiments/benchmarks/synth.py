@@ -32,7 +32,9 @@ for the record, by ``c2d(..., "zoh")``).
 ``--random`` runs instead the seeded random-plant family of
 `experiments.benchmarks.synth_family` (classes regular, singular, D11 != 0,
 lightly damped, badly scaled, unstable; 2-24 states) and prints per class the
-certified %, the achieved / best-verified ratio and the time ratio to slycot.
+certified %, the achieved / best-verified ratio and the time ratio to slycot;
+``--backoff DELTA`` solves it at that `synthesis.hinfsyn` back-off instead of the
+default (one run measures one back-off).
 """
 
 from __future__ import annotations
@@ -329,19 +331,31 @@ def _mixed_section(print_fn) -> bool:
     return ok
 
 
-def _family_section(print_fn) -> bool:
+def _family_section(print_fn, backoff: float | None = None) -> bool:
     from experiments.benchmarks.synth_family import bench_family, format_family
 
-    print_fn("seeded random-plant family (synthesis.hinfsyn defaults vs control.hinfsyn / slycot SB10AD; "
+    options = {} if backoff is None else {"backoff": backoff}
+    what = "synthesis.hinfsyn defaults" if backoff is None else f"synthesis.hinfsyn, backoff={backoff:g}"
+    print_fn(f"seeded random-plant family ({what} vs control.hinfsyn / slycot SB10AD; "
              "best = best verified closed-loop norm; ||K|| = norm of [Ak Bk; Ck Dk], median):")
-    rows = bench_family()
+    start = time.perf_counter()
+    rows = bench_family(**options)
+    elapsed = time.perf_counter() - start
     for line in format_family(rows).splitlines():
         print_fn("  " + line)
     returned = [r for r in rows if math.isfinite(r.lmi_norm)]
     ok = all(r.lmi_certified for r in returned)
     print_fn(f"  returned controllers certified: {sum(r.lmi_certified for r in returned)}/{len(returned)} "
              f"-> {_verdict(ok)}; plants solved: {len(returned)}/{len(rows)}")
+    print_fn(f"  ({elapsed:.0f} s in all; LMI {sum(r.lmi_time for r in rows):.0f} s, slycot "
+             f"{sum(r.slycot_time for r in rows):.0f} s)")
     return ok
+
+
+def _check_backoff(backoff) -> float:
+    from experiments.benchmarks.synth_family import check_backoff
+
+    return check_backoff(backoff)
 
 
 def _fmt(value) -> str:
@@ -398,11 +412,16 @@ def _discrete_section(print_fn) -> bool:
 
 
 def run(repeats: int = 3, full: bool = False, print_fn: Callable[[str], None] = print,
-        random: bool = False, discrete: bool = False) -> bool:
+        random: bool = False, discrete: bool = False, backoff: float | None = None) -> bool:
     """Run the benchmark, print the report, return True if every target passes
-    (``random``: the random-plant family only; ``discrete``: the discrete-vs-Tustin comparison only)."""
+    (``random``: the random-plant family only, solved at ``backoff`` if given, else at
+    `synthesis.hinfsyn`'s default; ``discrete``: the discrete-vs-Tustin comparison only)."""
     if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 0:
         raise ValueError(f"repeats must be a whole number >= 0, got {repeats!r}")
+    if backoff is not None:
+        if not random:
+            raise ValueError("backoff applies only to the random-plant family (random=True)")
+        backoff = _check_backoff(backoff)
     print_fn("semiactive bench synth: H-infinity synthesis, this toolkit (cvxpy + Clarabel LMI, certified) "
              "vs slycot SB10AD (python-control control.hinfsyn); every method with one BLAS thread")
     # One BLAS thread for everyone: on a loaded 2-core machine OpenBLAS's spinning threads made
@@ -410,7 +429,7 @@ def run(repeats: int = 3, full: bool = False, print_fn: Callable[[str], None] = 
     with threadpool_limits(limits=1, user_api="blas"), warnings.catch_warnings():
         warnings.simplefilter("ignore", SynthesisWarning)
         if random or discrete:
-            passed = _family_section(print_fn) if random else True
+            passed = _family_section(print_fn, backoff) if random else True
             if discrete:
                 passed &= _discrete_section(print_fn)
             print_fn(f"overall: {_verdict(passed)}")
@@ -426,4 +445,5 @@ def run(repeats: int = 3, full: bool = False, print_fn: Callable[[str], None] = 
 def main(args) -> bool:
     """Entry point of ``semiactive bench synth`` (``args.repeats`` warm repeats, ``args.full``)."""
     return run(repeats=args.repeats, full=bool(getattr(args, "full", False)),
-               random=bool(getattr(args, "random", False)), discrete=bool(getattr(args, "discrete", False)))
+               random=bool(getattr(args, "random", False)), discrete=bool(getattr(args, "discrete", False)),
+               backoff=getattr(args, "backoff", None))

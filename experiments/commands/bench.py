@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import math
 from dataclasses import dataclass
 
 from experiments.cli import CommandError
@@ -57,6 +58,16 @@ def _non_negative_int(text: str) -> int:
     return value
 
 
+def _backoff(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0 (e.g. 0.005), got {text!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0 (e.g. 0.005), got {text!r}")
+    return value
+
+
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     targets = "; ".join(f"{name}: {target.help}" for name, target in BENCH_TARGETS.items())
     parser = subparsers.add_parser(
@@ -73,6 +84,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                              "windows) on 0.25 s and 0.5 s roads (about 10 CPU-min)")
     parser.add_argument("--random", action="store_true",
                         help="synth: run the seeded random-plant family (6 classes, 2-24 states) instead")
+    parser.add_argument("--backoff", type=_backoff, default=None, metavar="DELTA",
+                        help="synth --random: the hinfsyn back-off to measure the family at (relative, "
+                             "e.g. 0.005 for 0.5 %%; default: hinfsyn's default)")
     parser.add_argument("--discrete", action="store_true",
                         help="synth: compare the discrete-time design (dhinfsyn) with Tustin of the continuous K "
                              "in the semi-active loop at 1 kHz and 200 Hz instead")
@@ -84,6 +98,10 @@ def run(args: argparse.Namespace) -> int:
     target = BENCH_TARGETS.get(args.target)
     if target is None:
         raise CommandError(f"unknown benchmark target {args.target!r}; valid: {', '.join(BENCH_TARGETS)}")
+    if getattr(args, "backoff", None) is not None and not (args.target == "synth" and args.random):
+        where = f"bench {args.target}" + (" without --random" if args.target == "synth" else "")
+        raise CommandError(f"--backoff applies only to `bench synth --random` (the random-plant family), "
+                           f"not to `{where}`")
     module = importlib.import_module(target.module)
     passed = getattr(module, target.function)(args)
     return 0 if passed else 1
