@@ -3,7 +3,7 @@
 # seed 2, 2 m fades): the semi-active optimum (ride index: heave, pitch and roll
 # against passive), the active lower bound and each law's share of the achievable
 # improvement, travel limited to the passive car's maximum. The laws are those of
-# reproduce's best-causal comparison on this road (H-infinity shipped and tuned,
+# reproduce's best-causal comparison on this road (H-infinity shipped and tuned in both schemes,
 # the skyhook family, PDD, ADD, clipped LQ). Tens of CPU minutes (the 6-axle solve
 # runs to experiments.bound.semiactive.VEHICLE_IPOPT's iteration budget).
 #   semiactive bound experiments/configs/six_axle_iso_c_bound.yaml -o out/bound_six_axle_iso_c
@@ -31,5 +31,6 @@ controllers:
   - {name: skyhook_continuous, params: {c_sky: 40000}, label: skyhook_continuous_cmax}
   - {name: hinf, params: {design: six_axle, scheme: model_following}, label: Hinf}
   - {name: hinf, params: {design: six_axle_tuned, scheme: model_following}, label: Hinf_tuned}
+  - {name: hinf, params: {design: six_axle_tuned_direct, scheme: direct}, label: Hinf_direct_tuned}
   - {name: lq, label: LQ}
 simulation: {duration: 5.0, dt: 1.0e-4, controller_dt: 1.0e-3, engine: casadi}
