@@ -126,7 +126,9 @@ def resolve_record(design: Any = None, controller: Any = None) -> ControllerReco
     if not isinstance(design, (str, os.PathLike)):
         raise ValueError(f"design must be a weights file path, a DesignSpec or a Design, got {type(design).__name__}")
     path = Path(design)
-    if isinstance(design, str) and not path.exists() and path.suffix == "" and len(path.parts) == 1:
+    # a bare name that is not a file here is a shipped design's name (a folder named like one, e.g. a
+    # run's output folder `semiactive run ... -o six_axle_tuned_direct`, does not shadow it)
+    if isinstance(design, str) and not path.is_file() and path.suffix == "" and len(path.parts) == 1:
         from synthesis.design import shipped_design, shipped_designs
 
         if design in shipped_designs():  # a shipped weights file by name: design: quarter_car

@@ -380,6 +380,19 @@ def test_bad_parameters_raise(params, match):
         controllers.build("hinf", params, CAR, DAMPER)
 
 
+def test_a_folder_named_like_a_shipped_design_does_not_shadow_it(tmp_path, monkeypatch):
+    # found running `semiactive bound` in a folder holding `semiactive run -o six_axle_tuned_direct`'s
+    # output: "cannot read the weights file 'six_axle_tuned_direct': Is a directory"
+    from controllers.hinf import resolve_record
+    from synthesis import shipped_design
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "quarter_car").mkdir()
+    by_name = resolve_record(design="quarter_car")
+    by_path = resolve_record(design=str(shipped_design("quarter_car")))
+    assert np.array_equal(by_name.to_statespace().A, by_path.to_statespace().A)
+
+
 def test_controller_for_another_plant_raises():
     vehicle = MultiAxleVehicle.paper_six_axle()
     with pytest.raises(ValueError, match="damper-force inputs"):
