@@ -23,7 +23,8 @@ objective (mean square of the performance output), with
 
 Between re-plans (every ``replan_every`` seconds, default one block) the plan
 is applied open loop. The law runs on the NumPy engine only (each sample
-calls IPOPT). The plant states are measured (as the harness provides them).
+calls IPOPT), and on one-corner plants only: a vehicle's exact-Hessian NLP is
+too large to build (measured in the constructor's comment). The plant states are measured (as the harness provides them).
 The NLP is compiled to C once per structure and cached on disk
 (:func:`controllers.ride_ocp.compiled_nlpsol`), so the first controller of a
 new plant, objective or horizon takes a compile of a few seconds.
@@ -87,6 +88,15 @@ class PreviewMPC(Controller):
                  travel_weight: float = DEFAULT_TRAVEL_WEIGHT, max_iter: int = 15, max_cpu_time: float = 0.2,
                  sample_time: float = 1e-3) -> None:
         super().__init__(plant, damper)
+        corners = len(tuple(plant.force_inputs))
+        if corners != 1:
+            # measured (seventh session): for the paper's 6-axle vehicle the exact-Hessian single-shooting NLP
+            # generated 664 MB of C at the default horizon (40 blocks x 12 corners; gcc at 8.8 GB when stopped
+            # after 10 min), and with 10 blocks its CasADi graph was still building at 4 GB after 3.5 min
+            raise ValueError(f"plant: mpc runs on a one-corner plant (a quarter car); this plant has {corners} "
+                             "corners, for which its single-shooting NLP with an exact Hessian does not build in "
+                             "reasonable time or memory. For a vehicle use lq, or semiactive bound for the "
+                             "clairvoyant optimum.")
         if objective not in OBJECTIVES:
             raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
         if road is not None and not hasattr(road, "wheel_displacements"):

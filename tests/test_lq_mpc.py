@@ -86,6 +86,9 @@ def test_mpc_with_preview_through_the_registry(monkeypatch):
         controllers.build("mpc", {"prediction_step": 0.0015}, plant, damper)
     with pytest.raises(ValueError, match="max_iter"):
         controllers.build("mpc", {"max_iter": 0}, plant, damper)
+    # a vehicle is refused up front (its NLP would not build, see PreviewMPC), not after minutes of code generation
+    with pytest.raises(ValueError, match="plant: mpc runs on a one-corner plant.*12 corners"):
+        controllers.build("mpc", {}, MultiAxleVehicle.paper_six_axle(), damper)
 
 
 def test_compiled_nlpsol_compiles_once_into_the_cache(tmp_path, monkeypatch):
