@@ -408,10 +408,10 @@ def test_bench_synth_random_backoff_is_validated_and_passed_through(capsys, monk
     assert main(["bench", "synth", "--random"]) == 0                  # default: hinfsyn's own
     assert seen == [{"backoff": 0.005}, {}]
     # the Python API names the option too (a bad value must not become a per-plant failure)
-    for bad in (-1.0, float("nan"), True, "0.01"):
-        with pytest.raises(ValueError, match="backoff must be a finite number >= 0"):
-            synth_family.check_backoff(bad)
     monkeypatch.undo()
+    for bad in (-1.0, float("nan"), True, "half"):
+        with pytest.raises(ValueError, match="backoff must be"):
+            synth_family.bench_family(sizes=(2,), classes=("regular",), backoff=bad)
     with pytest.raises(ValueError, match="backoff must be"):
         synth_family.bench_family(sizes=(2,), classes=("regular",), backoff=-0.1)
 

@@ -352,12 +352,6 @@ def _family_section(print_fn, backoff: float | None = None) -> bool:
     return ok
 
 
-def _check_backoff(backoff) -> float:
-    from experiments.benchmarks.synth_family import check_backoff
-
-    return check_backoff(backoff)
-
-
 def _fmt(value) -> str:
     return "-" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:.6g}"
 
@@ -421,7 +415,9 @@ def run(repeats: int = 3, full: bool = False, print_fn: Callable[[str], None] = 
     if backoff is not None:
         if not random:
             raise ValueError("backoff applies only to the random-plant family (random=True)")
-        backoff = _check_backoff(backoff)
+        from plants.validation import require_nonnegative
+
+        backoff = require_nonnegative("backoff", backoff)
     print_fn("semiactive bench synth: H-infinity synthesis, this toolkit (cvxpy + Clarabel LMI, certified) "
              "vs slycot SB10AD (python-control control.hinfsyn); every method with one BLAS thread")
     # One BLAS thread for everyone: on a loaded 2-core machine OpenBLAS's spinning threads made

@@ -24,11 +24,12 @@ import control
 import numpy as np
 import scipy.linalg as sla
 
+from plants.validation import require_nonnegative
 from synthesis import SynthesisError, hinfsyn
 from synthesis.certificate import hinf_norm_hamiltonian
 from synthesis.checks import partition_plant, regularity
 
-__all__ = ["CLASSES", "FamilyRow", "random_plant", "family", "bench_family", "format_family", "check_backoff"]
+__all__ = ["CLASSES", "FamilyRow", "random_plant", "family", "bench_family", "format_family"]
 
 #: Plant classes of the family.
 CLASSES = ("regular", "singular", "d11", "lightly_damped", "badly_scaled", "unstable")
@@ -155,20 +156,12 @@ class FamilyRow:
     error: str
 
 
-def check_backoff(backoff) -> float:
-    """``backoff`` as a float, or ValueError naming it (a finite number >= 0)."""
-    if isinstance(backoff, bool) or not isinstance(backoff, (int, float, np.floating)) \
-            or not (math.isfinite(backoff) and backoff >= 0):
-        raise ValueError(f"backoff must be a finite number >= 0 (e.g. 0.005), got {backoff!r}")
-    return float(backoff)
-
-
 def bench_family(sizes=DEFAULT_SIZES, seed: int = 0, classes=CLASSES, **hinfsyn_options) -> list[FamilyRow]:
     """Solve every plant of the family both ways (see the module docstring). ``hinfsyn_options``
     go to every `synthesis.hinfsyn` call (``backoff`` is checked first: a bad value would
     otherwise show up as a ValueError recorded on every plant)."""
     if "backoff" in hinfsyn_options:
-        hinfsyn_options = {**hinfsyn_options, "backoff": check_backoff(hinfsyn_options["backoff"])}
+        hinfsyn_options = {**hinfsyn_options, "backoff": require_nonnegative("backoff", hinfsyn_options["backoff"])}
     rows = []
     for kind, n, ny, nu, P in family(sizes, seed, classes):
         errors = []

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import math
 from dataclasses import dataclass
 
 from experiments.cli import CommandError
@@ -59,13 +58,12 @@ def _non_negative_int(text: str) -> int:
 
 
 def _backoff(text: str) -> float:
+    from plants.validation import require_nonnegative
+
     try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0 (e.g. 0.005), got {text!r}") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0 (e.g. 0.005), got {text!r}")
-    return value
+        return require_nonnegative("--backoff", text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(f"{error} (e.g. 0.005)") from None
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
