@@ -275,7 +275,6 @@ def test_six_axle_iso_c_bound_experiment_is_reproduces_scenario():
     # the H-inf designs reproduce runs on the 6-axle vehicle: the shipped one and every tuned one
     from experiments.reproduce import TUNED_DESIGNS
 
-    expected = {"six_axle"} | {name for vehicle, name, _ in TUNED_DESIGNS.values() if vehicle == "six_axle"}
-    assert {(c.params.get("design"), c.params.get("scheme")) for c in config.controllers if c.name == "hinf"} == {
-        (name, "model_following" if name == "six_axle" else next(
-            scheme for vehicle, design, scheme in TUNED_DESIGNS.values() if design == name)) for name in expected}
+    expected = {("six_axle", "model_following")} | {(name, scheme) for vehicle, name, scheme in TUNED_DESIGNS.values()
+                                                     if vehicle == "six_axle"}
+    assert {(c.params.get("design"), c.params.get("scheme")) for c in config.controllers if c.name == "hinf"} == expected
