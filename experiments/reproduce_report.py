@@ -16,7 +16,7 @@ label for the paper columns only.
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -215,7 +215,7 @@ def _bottom_line(outcome: Any, name: Any) -> str:
 
 
 def _verdict_summary(outcomes: Sequence[Any], vehicle: str,
-                     name: Any = lambda label: label) -> VerdictItem | None:
+                     name: Callable[[str], str] = lambda label: label) -> VerdictItem | None:
     from experiments.claims import DIRECTION_ONLY, DOES_NOT_HOLD, HOLDS
 
     own = [o for o in outcomes if o.scenario.vehicle == vehicle and o.scenario.paper_table]
@@ -231,7 +231,7 @@ def _verdict_summary(outcomes: Sequence[Any], vehicle: str,
         "do not hold" + _tuned_counts(own[0], name)), tone)
 
 
-def _tuned_counts(outcome: Any, name: Any) -> str:
+def _tuned_counts(outcome: Any, name: Callable[[str], str]) -> str:
     """"; with a tuned H-inf in its place: <design> k of n, ..." for the tuned designs simulated, else ""."""
     from experiments.claims import HOLDS
 

@@ -174,6 +174,15 @@ def test_report_gives_a_computed_verdict_for_every_claim(quick_run):
             assert len(verdicts) == n_roads, row  # the paper's stand-in road and the ISO roads
             # the verdict on the stand-in road follows from results.json
             assert verdicts[0] == next(v for v in checked if v.claim.key == claim.key).verdict
+    # the bottom line counts the claims holding with each tuned design in H-inf's place, on the stand-in road
+    from experiments.claims import CONTROLLER_DISPLAY
+
+    bottom_line = report.split("\n## ", 1)[0]
+    for vehicle, road in (("quarter_car", "paper_figure5"), ("six_axle", "paper_figure9")):
+        metrics = {r.controller: dict(r.metrics) for r in results.select(vehicle=vehicle, road=road)}
+        for label, verdicts in tuned_claim_sets(metrics, vehicle, road).items():
+            holding = sum(v.verdict == "holds" for v in verdicts)
+            assert f"{CONTROLLER_DISPLAY.get(label, label)} {holding} of {len(verdicts)}" in bottom_line, label
     assert "Table 1 analog" in report and "Table 2 analog" in report
     assert "Quick mode" in report
     assert "Tuning record (issue 5)" in report  # the shipped weights, with their tuning notes, are embedded
