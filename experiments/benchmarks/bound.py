@@ -102,9 +102,22 @@ LEVERS: tuple[tuple[float, str, dict, tuple[int, int] | None], ...] = (
     (0.5, "passive", {"max_iter": 200}, (200, 125)),
 )
 
+#: Other algorithms on the same problems (:mod:`experiments.bound.reduced`): (road seconds, method).
+#: ``reduced_vdef`` / ``reduced_none``: single shooting with the adjoint gradient, L-BFGS-B from the passive
+#: car, coefficients scaled by the passive car's suspension speed or not; ``ipopt_from_reduced``: IPOPT
+#: (shipped options, warm-start pushes, barrier from 1e-6) started from the scaled L-BFGS-B solution's
+#: primal point: how many iterations an interior point needs from a nearly optimal schedule.
+SOLVER_LEVERS: tuple[tuple[float, str], ...] = (
+    (0.25, "reduced_none"),
+    (0.25, "reduced_vdef"),
+    (0.25, "ipopt_from_reduced"),
+    (0.5, "reduced_vdef"),
+)
+
 
 def levers(args: Any) -> bool:
-    """The 6-axle IPOPT levers on the Figure 9 stand-in cut to 0.25 s and 0.5 s (:data:`LEVERS`).
+    """The 6-axle IPOPT levers on the Figure 9 stand-in cut to 0.25 s and 0.5 s (:data:`LEVERS`), then the
+    other algorithms of :data:`SOLVER_LEVERS` on the same problems.
 
     Prints, per lever, IPOPT's status and iterations, the CPU time of the solve and the ride index
     reached (passive = 1), so that the choices of :data:`experiments.bound.semiactive.VEHICLE_IPOPT`
@@ -150,5 +163,39 @@ def levers(args: Any) -> bool:
         print(f"  {duration:g} s, from {start}, {overrides or 'shipped options'}, {how}: {found.status}, "
               f"{found.iterations} iterations, {cpu:.1f} s CPU, ride index "
               f"{problem.metric_of(found.rollout.mean_square):.5f}")
+    for duration, method in SOLVER_LEVERS:
+        problem, limit, runs = problems[duration]
+        _solver_lever(problem, limit, runs["passive"].damping, method)
     print(f"load average after: {os.getloadavg()[0]:.1f}")
     return True
+
+
+def _solver_lever(problem: Any, limit: float, passive_damping: Any, method: str) -> None:
+    """One entry of :data:`SOLVER_LEVERS`, printed like the IPOPT levers."""
+    from experiments.bound.reduced import solve_reduced
+    from experiments.bound.semiactive import checked_optimum, solve_nlp, solver_options, state_scales, stepper
+    from experiments.bound.windows import POLISH_IPOPT
+
+    cpu = _cpu_seconds()
+    if method.startswith("reduced_"):
+        found = solve_reduced(problem, passive_damping, limit, scale=method.split("_", 1)[1])
+        cpu = _cpu_seconds() - cpu
+        print(f"  {problem.duration:g} s, from passive, L-BFGS-B ({method}): "
+              f"{'converged' if found.converged else 'not converged'} ({found.message}), {found.iterations} "
+              f"iterations, {found.evaluations} evaluations, {cpu:.1f} s CPU, ride index "
+              f"{problem.metric_of(found.rollout.mean_square):.5f}, projected gradient {found.projected_gradient:.1e}")
+        return
+    if method != "ipopt_from_reduced":
+        raise ValueError(f"unknown solver lever {method!r}")
+    start = solve_reduced(problem, passive_damping, limit, scale="vdef").rollout
+    cpu = _cpu_seconds()
+    s = stepper(problem)
+    options = solver_options(problem, {"max_iter": 400, **POLISH_IPOPT})
+    passive = s.rollout(passive_damping)
+    solution = solve_nlp(problem, 0, start, limit, options, scale_z=state_scales(passive.z),
+                         J_ref=passive.mean_square * problem.duration)
+    found = checked_optimum(problem, solution, "L-BFGS-B", limit)
+    cpu = _cpu_seconds() - cpu
+    print(f"  {problem.duration:g} s, IPOPT from the L-BFGS-B schedule (ride index "
+          f"{problem.metric_of(start.mean_square):.5f}; primal point only, barrier from 1e-6): {found.status}, "
+          f"{found.iterations} iterations, {cpu:.1f} s CPU, ride index {problem.metric_of(found.rollout.mean_square):.5f}")

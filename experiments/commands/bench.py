@@ -79,7 +79,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                              "6-axle vehicle (each takes minutes)")
     parser.add_argument("--levers", action="store_true",
                         help="bound: instead, the 6-axle IPOPT levers (warm starts, barrier options, overlapping "
-                             "windows) on 0.25 s and 0.5 s roads (about 10 CPU-min)")
+                             "windows) and the reduced-space L-BFGS-B route on 0.25 s and 0.5 s roads "
+                             "(about 15 CPU-min)")
     parser.add_argument("--random", action="store_true",
                         help="synth: run the seeded random-plant family (6 classes, 2-24 states) instead")
     parser.add_argument("--backoff", type=_backoff, default=None, metavar="DELTA",

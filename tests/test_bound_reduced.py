@@ -1,0 +1,80 @@
+"""The reduced-space route to the semi-active optimum: its adjoint gradient and its agreement with IPOPT."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from experiments.bound.problem import PASSIVE_DAMPING, BoundProblem
+from experiments.bound.reduced import ReducedObjective, solve_reduced
+from experiments.bound.semiactive import passive_rollout, solve_semiactive, stepper
+from plants import MultiAxleVehicle, QuarterCar
+from plants.damper import SemiActiveDamper
+from plants.roads import CosineBump
+
+
+def _bump_problem(plant, duration: float = 0.2, **kwargs) -> BoundProblem:
+    road = CosineBump(height=0.04, length=0.6, position=0.3, speed=10.0, name="test_bump")
+    return BoundProblem(plant, SemiActiveDamper.paper(), road, duration=duration, **kwargs)
+
+
+@pytest.mark.parametrize("plant", [QuarterCar.paper(), MultiAxleVehicle.paper_six_axle()], ids=["quarter", "six"])
+def test_adjoint_gradient_equals_central_differences(plant):
+    """The adjoint sweep's gradient (objective and augmented-Lagrangian term) against central differences
+    of the forward simulation along random directions (an independent check: no derivative code)."""
+    problem = _bump_problem(plant, duration=0.05, dt=1e-4, controller_dt=1e-3)
+    objective = ReducedObjective(problem, travel_limit=0.002, compile=False)
+    rng = np.random.default_rng(3)
+    c = rng.uniform(2.0, 30.0, objective.N * objective.n_c)  # kN s/m
+
+    def penalty(g):
+        excess = np.maximum(0.0, np.abs(g) - 0.5)
+        return 50.0 * float((excess ** 2).sum()), 100.0 * excess * np.sign(g)
+
+    _, gradient, _ = objective.value_and_gradient(c, penalty)
+    for _ in range(3):
+        d = rng.standard_normal(c.size)
+        eps = 1e-5
+        plus = objective.value_and_gradient(c + eps * d, penalty)[0]
+        minus = objective.value_and_gradient(c - eps * d, penalty)[0]
+        assert gradient @ d == pytest.approx((plus - minus) / (2 * eps), rel=1e-6, abs=1e-12)
+
+
+def test_reduced_solution_agrees_with_ipopt_on_the_quarter_car():
+    """Two independent algorithms on the same OCP (multiple-shooting interior point with the exact
+    Hessian; single-shooting L-BFGS-B with the adjoint gradient) reach the same optimum, limit binding."""
+    problem = _bump_problem(QuarterCar.paper(), duration=0.3)
+    passive = passive_rollout(problem)
+    limit = 0.9 * passive.max_travel  # binding: the passive car itself exceeds it
+    start = np.full((problem.n_samples, 1), PASSIVE_DAMPING)
+    ipopt = solve_semiactive(problem, {"passive": start}, limit)
+    assert ipopt.success, ipopt.status
+    reduced = solve_reduced(problem, start, limit)
+    assert reduced.converged, reduced.message
+    assert reduced.rollout.max_travel == pytest.approx(limit, rel=1e-5)  # binding, met
+    assert ipopt.rollout.max_travel == pytest.approx(limit, rel=1e-5)
+    # measured: 1.84551 against IPOPT's 1.84542 (5e-5 apart; L-BFGS-B stops on its relative decrease)
+    assert reduced.rollout.mean_square == pytest.approx(ipopt.rollout.mean_square, rel=3e-4)
+    assert reduced.rollout.mean_square < passive.mean_square
+
+
+def test_bad_scale_is_named():
+    problem = _bump_problem(QuarterCar.paper(), duration=0.05)
+    with pytest.raises(ValueError, match="scale"):
+        solve_reduced(problem, np.full((problem.n_samples, 1), PASSIVE_DAMPING), 0.01, scale="log")
+    assert stepper(problem) is stepper(problem)
+
+
+def test_solver_levers_print_their_outcome(capsys):
+    """``bench bound --levers``'s other-algorithm entries run (on a quarter car here, seconds)."""
+    from experiments.benchmarks.bound import _solver_lever
+
+    problem = _bump_problem(QuarterCar.paper(), duration=0.2)
+    passive = np.full((problem.n_samples, 1), PASSIVE_DAMPING)
+    limit = passive_rollout(problem).max_travel
+    _solver_lever(problem, limit, passive, "reduced_vdef")
+    _solver_lever(problem, limit, passive, "ipopt_from_reduced")
+    out = capsys.readouterr().out
+    assert "L-BFGS-B (reduced_vdef): converged" in out and "IPOPT from the L-BFGS-B schedule" in out
+    with pytest.raises(ValueError, match="unknown solver lever"):
+        _solver_lever(problem, limit, passive, "newton")
