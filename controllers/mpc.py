@@ -23,8 +23,9 @@ objective (mean square of the performance output), with
 
 Between re-plans (every ``replan_every`` seconds, default one block) the plan
 is applied open loop. The law runs on the NumPy engine only (each sample
-calls IPOPT), and on one-corner plants only: a vehicle's exact-Hessian NLP is
-too large to build (measured in the constructor's comment). The plant states are measured (as the harness provides them).
+calls IPOPT). On a vehicle (several corners) IPOPT approximates the Hessian by
+L-BFGS: the exact-Hessian NLP is too large to build there (measured in the
+constructor's comment). The plant states are measured (as the harness provides them).
 The NLP is compiled to C once per structure and cached on disk
 (:func:`controllers.ride_ocp.compiled_nlpsol`), so the first controller of a
 new plant, objective or horizon takes a compile of a few seconds.
@@ -76,6 +77,16 @@ class PreviewMPC(Controller):
         IPOPT CPU time per solve [s].
     sample_time : float
         Controller period [s]; must equal the harness's.
+    weights : Mapping[str, float], optional
+        Weight of each term of the objective, by plant output (the body acceleration, and on a
+        vehicle ``a_pitch`` / ``a_roll``), as :meth:`controllers.ride_ocp.RideModel.build` takes
+        them; default: the body acceleration alone. ``semiactive bound`` and ``reproduce --bound``
+        pass the bound's own (:attr:`experiments.bound.problem.BoundProblem.term_weights`).
+
+    Notes
+    -----
+    On a plant with several corners IPOPT uses its limited-memory (L-BFGS) Hessian: the
+    exact-Hessian code of the 6-axle vehicle's horizon does not build (see the constructor).
     """
 
     name = "mpc"
@@ -86,17 +97,13 @@ class PreviewMPC(Controller):
     def __init__(self, plant: Any, damper: Any, road: Any = None, preview: float = 0.2,
                  prediction_step: float = 5e-3, replan_every: float | None = None, objective: str = "rms_accel",
                  travel_weight: float = DEFAULT_TRAVEL_WEIGHT, max_iter: int = 15, max_cpu_time: float = 0.2,
-                 sample_time: float = 1e-3) -> None:
+                 sample_time: float = 1e-3, weights: Mapping[str, float] | None = None) -> None:
         super().__init__(plant, damper)
-        corners = len(tuple(plant.force_inputs))
-        if corners != 1:
-            # measured (seventh session): for the paper's 6-axle vehicle the exact-Hessian single-shooting NLP
-            # generated 664 MB of C at the default horizon (40 blocks x 12 corners; gcc at 8.8 GB when stopped
-            # after 10 min), and with 10 blocks its CasADi graph was still building at 4 GB after 3.5 min
-            raise ValueError(f"plant: mpc runs on a one-corner plant (a quarter car); this plant has {corners} "
-                             "corners, for which its single-shooting NLP with an exact Hessian does not build in "
-                             "reasonable time or memory. For a vehicle use lq, or semiactive bound for the "
-                             "clairvoyant optimum.")
+        # measured (seventh session): for the paper's 6-axle vehicle the exact-Hessian single-shooting NLP
+        # generated 664 MB of C at the default horizon (40 blocks x 12 corners; gcc at 8.8 GB when stopped
+        # after 10 min), and with 10 blocks its CasADi graph was still building at 4 GB after 3.5 min; so a
+        # plant with several corners gets IPOPT's limited-memory (L-BFGS) Hessian: only the gradient is coded
+        self.exact_hessian = len(tuple(plant.force_inputs)) == 1
         if objective not in OBJECTIVES:
             raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
         if road is not None and not hasattr(road, "wheel_displacements"):
@@ -116,7 +123,7 @@ class PreviewMPC(Controller):
         self.road, self.objective = road, objective
         self.travel_weight = require_positive("travel_weight", travel_weight)
         self.max_iter, self.max_cpu_time = max_iter, require_positive("max_cpu_time", max_cpu_time)
-        model = RideModel.build(plant, objective)
+        model = RideModel.build(plant, objective, weights)
         self.model = model
         self.state_names = tuple(plant.linear_model(0.0).state_labels)
         if model.n_f:
@@ -151,9 +158,11 @@ class PreviewMPC(Controller):
             cost = cost + c_j + self.travel_weight * self.prediction_step * ca.sumsqr(ca.mtimes(C_def, z))
         cost = cost + ca.mtimes([z.T, ca.DM(self.terminal), z])
         nlp = {"x": ca.vec(C), "p": ca.vertcat(z0, ca.vec(R)), "f": cost / self.preview}
-        options = {"ipopt": {"max_iter": self.max_iter, "max_cpu_time": self.max_cpu_time, "print_level": 0,
-                             "sb": "yes", "tol": 1e-6, "mu_init": 1e-3, "bound_push": 1e-6, "bound_frac": 1e-6},
-                   "print_time": False, "error_on_fail": False}
+        ipopt = {"max_iter": self.max_iter, "max_cpu_time": self.max_cpu_time, "print_level": 0,
+                 "sb": "yes", "tol": 1e-6, "mu_init": 1e-3, "bound_push": 1e-6, "bound_frac": 1e-6}
+        if not self.exact_hessian:
+            ipopt["hessian_approximation"] = "limited-memory"
+        options = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
         self._solver = compiled_nlpsol("semiactive_mpc", nlp, options)
         self._lbx = np.full(n_c * self.n_blocks, self.damper.c_min / _C_SCALE)
         self._ubx = np.full(n_c * self.n_blocks, self.damper.c_max / _C_SCALE)

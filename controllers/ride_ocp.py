@@ -151,6 +151,9 @@ class RideModel:
                 raise ValueError(f"weights[{name!r}] must be a finite number > 0, got {value!r}")
         model = plant.linear_model(0.0)
         inputs, outputs = list(model.input_labels), list(model.output_labels)
+        unknown = sorted(name for name in weights if name not in outputs)
+        if unknown:
+            raise ValueError(f"weights: {unknown} are not outputs of the plant; its outputs are {outputs}")
         road = _rows(inputs, list(plant.road_inputs), "plant input")
         force = _rows(inputs, list(plant.force_inputs), "plant input")
         A, B = np.asarray(model.A, float), np.asarray(model.B, float)
@@ -485,7 +488,8 @@ def compiled_nlpsol(name: str, nlp: dict, options: dict) -> Any:
     """``casadi.nlpsol(name, "ipopt", ...)`` with the NLP's functions compiled to C and cached on disk.
 
     The C code CasADi generates for the NLP (objective, constraints and their
-    exact derivatives) is compiled once with ``gcc -O1`` into
+    exact derivatives; no Hessian with IPOPT's ``hessian_approximation: limited-memory``) is compiled once
+    with ``gcc -O1`` into
     :func:`nlp_cache_directory` under the SHA-256 of the code, so a problem of
     the same structure (data passed as parameters) loads in milliseconds the
     next time. Without a C compiler on PATH, or with ``SEMIACTIVE_NO_JIT=1``,
@@ -500,7 +504,9 @@ def compiled_nlpsol(name: str, nlp: dict, options: dict) -> Any:
     compiler = os.environ.get("CC", "gcc")
     if os.environ.get("SEMIACTIVE_NO_JIT") or shutil.which(compiler) is None:
         return ca.nlpsol(name, "ipopt", nlp, options)
-    plain = ca.nlpsol(name, "ipopt", nlp, {"ipopt": {"print_level": 0, "sb": "yes"}, "print_time": False})
+    # the same Hessian choice as the solver's, so that a limited-memory solver's code holds no Hessian
+    hessian = {key: value for key, value in options.get("ipopt", {}).items() if key == "hessian_approximation"}
+    plain = ca.nlpsol(name, "ipopt", nlp, {"ipopt": {"print_level": 0, "sb": "yes", **hessian}, "print_time": False})
     with tempfile.TemporaryDirectory() as folder:
         cwd = os.getcwd()
         os.chdir(folder)

@@ -86,9 +86,28 @@ def test_mpc_with_preview_through_the_registry(monkeypatch):
         controllers.build("mpc", {"prediction_step": 0.0015}, plant, damper)
     with pytest.raises(ValueError, match="max_iter"):
         controllers.build("mpc", {"max_iter": 0}, plant, damper)
-    # a vehicle is refused up front (its NLP would not build, see PreviewMPC), not after minutes of code generation
-    with pytest.raises(ValueError, match="plant: mpc runs on a one-corner plant.*12 corners"):
-        controllers.build("mpc", {}, MultiAxleVehicle.paper_six_axle(), damper)
+
+
+def test_mpc_on_the_six_axle_vehicle_uses_a_limited_memory_hessian(monkeypatch):
+    """The 6-axle vehicle (12 corners): IPOPT's L-BFGS Hessian (its exact-Hessian NLP does not build, see
+    PreviewMPC), heave, pitch and roll weighted as the bound weighs them; runs, stays in the damper's
+    range, beats passive on that weighted objective; unknown weights are named."""
+    monkeypatch.setenv("SEMIACTIVE_NO_JIT", "1")
+    plant, damper = MultiAxleVehicle.paper_six_axle(), SemiActiveDamper.paper()
+    weights = {"a_heave": 1.0, "a_pitch": 1.0, "a_roll": 1.0}
+    params = {"road": ROAD, "preview": 0.04, "prediction_step": 0.01, "max_iter": 10, "max_cpu_time": 10.0,
+              "weights": weights}
+    controller, result, metrics = _run("mpc", params, plant=plant, duration=0.3)
+    assert not controller.exact_hessian and controller.solves >= 30 and controller.fallbacks == 0
+    _, _, passive = _run("passive", {"c": 5000.0}, plant=plant, engine="casadi", duration=0.3)
+
+    def weighted(m):
+        return m["rms_accel"] ** 2 + m["rms_pitch_accel"] ** 2 + m["rms_roll_accel"] ** 2
+
+    assert weighted(metrics) < weighted(passive)
+    assert np.all((result.damping >= 2000 - 1e-9) & (result.damping <= 40000 + 1e-9))
+    with pytest.raises(ValueError, match="weights"):
+        controllers.build("mpc", {"weights": {"a_heave": 1.0, "a_yaw": 1.0}}, plant, damper)
 
 
 def test_compiled_nlpsol_compiles_once_into_the_cache(tmp_path, monkeypatch):

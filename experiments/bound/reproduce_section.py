@@ -2,7 +2,7 @@
 
 :func:`scenario_bound` computes the bracket of one reproduce scenario with
 the scenario's controllers as the causal laws (plus the clipped-optimal LQ
-and, on the quarter car, the preview MPC, which are simulated only here); :func:`add_report_section` adds the
+and the preview MPC, which are simulated only here); :func:`add_report_section` adds the
 section: the bracket per vehicle x road, every controller's fraction of the
 achievable improvement per metric, the optimal c(t) beside PDD's and H∞'s,
 and claims saying how close each method is.
@@ -51,7 +51,7 @@ class ScenarioBound:
 def scenario_bound(vehicle: str, road_name: str, plant: Any, damper: Any, road: Any, controllers: Mapping[str, Any],
                    metrics: Mapping[str, Mapping[str, float]], settings: Any,
                    log: Callable[[str], None]) -> ScenarioBound:
-    """Bound of one scenario (with the preview MPC as a further law on the quarter car)."""
+    """Bound of one scenario (with the clipped LQ and the preview MPC as further laws)."""
     import controllers as registry
     from experiments.bound.compute import compute_bound
     from experiments.bound.figure import damping_figure
@@ -61,9 +61,9 @@ def scenario_bound(vehicle: str, road_name: str, plant: Any, damper: Any, road: 
                            controller_dt=settings.controller_dt, name=f"{vehicle}/{road_name}")
     causal = dict(controllers)
     causal.setdefault("LQ", registry.build("lq", {}, plant, damper))  # clipped-optimal LQ, default weights
-    if plant.n_corners == 1:  # the MPC's compiled NLP for 12 corners is too large to build here
-        causal[MPC_LABEL] = registry.build("mpc", {"road": road, "sample_time": settings.controller_dt}, plant,
-                                           damper)
+    # the preview MPC minimizes the bound's own objective (on a vehicle: heave, pitch and roll weighted)
+    causal[MPC_LABEL] = registry.build("mpc", {"road": road, "sample_time": settings.controller_dt,
+                                               "weights": problem.term_weights}, plant, damper)
     log(f"bound {vehicle} on {road_name}:")
     result = compute_bound(problem, causal, engine=settings.engine, log=log)
     all_metrics = {label: dict(values) for label, values in metrics.items()}
