@@ -164,17 +164,19 @@ simulation: {duration: 0.25, dt: 1.0e-4, controller_dt: 1.0e-3, engine: numpy}
 """
 
 
-def test_bound_command_brackets_causal_laws_and_replays(tmp_path, capsys):
-    """``semiactive bound``: active bound <= semi-active optimum <= every law within the travel limit;
-    the harness replay of the optimal c(t) within 0.5 %; files written."""
+def test_bound_command_brackets_causal_laws_and_replays(tmp_path, capsys, monkeypatch):
+    """``semiactive bound --mpc``: active bound <= semi-active optimum <= every law within the travel limit
+    (the preview MPC among them); the harness replay of the optimal c(t) within 0.5 %; files written."""
     from experiments.cli import main
 
+    monkeypatch.setenv("SEMIACTIVE_NO_JIT", "1")  # the MPC's NLP interpreted: no compile on a fresh machine
     path = tmp_path / "experiment.yaml"
     path.write_text(_EXPERIMENT)
-    status = main(["bound", str(path), "-o", str(tmp_path / "out")])
+    status = main(["bound", str(path), "-o", str(tmp_path / "out"), "--mpc"])
     assert status == 0, capsys.readouterr().err
     document = json.loads((tmp_path / "out" / "bound.json").read_text())
     (bound,) = document["bounds"]
+    assert "MPC_preview" in bound["causal"]  # --mpc: the preview MPC is one of the laws compared
     assert bound["replay_ok"] and abs(bound["replay_relative_difference"]) <= REPLAY_TOLERANCE
     assert bound["active_bound"] <= bound["semiactive_optimum"] < bound["passive"]
     within = [label for label, run in bound["causal"].items() if run["within_limits"]]

@@ -3,7 +3,7 @@
 For each vehicle (with its damper) and road of the experiment file, on its
 simulation grid: the clairvoyant semi-active optimum (CasADi + IPOPT), its
 replay through the harness, the active lower bound (cvxpy + Clarabel), and
-for every controller of the file the fraction of the achievable improvement
+for every controller of the file (and with ``--mpc`` the preview MPC) the fraction of the achievable improvement
 ``(passive - controller) / (passive - optimum)`` on the bound's metric
 (:mod:`experiments.bound`). Writes ``DIR/bound.json``,
 ``DIR/<vehicle>__<road>__optimal_damping.csv`` (t, c per corner) and
@@ -48,13 +48,18 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                         help="|dynamic tyre force| / static load limit (default: none)")
     parser.add_argument("--no-active", action="store_true", help="skip the active lower bound")
     parser.add_argument("--max-iter", type=int, default=None, help="IPOPT iteration limit (default 500)")
+    parser.add_argument("--mpc", action="store_true",
+                        help="also run the preview MPC (0.2 s of each road ahead, the bound's objective; NumPy "
+                             "engine, minutes on a vehicle) as a further law")
     parser.set_defaults(func=run)
     return parser
 
 
 def run(args: argparse.Namespace) -> int:
+    import controllers as registry
     from experiments.bound.compute import compute_bound
     from experiments.bound.figure import damping_figure
+    from experiments.bound.reproduce_section import MPC_LABEL
     from experiments.bound.problem import BoundProblem
     from experiments.config import build_experiment, load_experiment
     from experiments.results import atomic_write_bytes
@@ -75,6 +80,10 @@ def run(args: argparse.Namespace) -> int:
                                    objective=args.objective, travel_limit=args.travel_limit,
                                    tire_load_limit=args.tire_load_limit, name=f"{vehicle.name}/{road.name}")
             causal = {c.label: c.controller for c in built.controllers if c.vehicle == vehicle.name}
+            if args.mpc:  # it needs the road ahead, so it is built per road, minimizing the bound's objective
+                causal[MPC_LABEL] = registry.build("mpc", {"road": road.road, "sample_time": simulation.controller_dt,
+                                                           "weights": problem.term_weights}, vehicle.plant,
+                                                   vehicle.damper)
             problems.append((vehicle.name, road.name, problem, causal))
     output = Path(args.output)
     output.mkdir(parents=True, exist_ok=True)
