@@ -249,20 +249,22 @@ def test_compiled_sample_functions_are_cached_and_equal_the_interpreted_ones(tmp
     assert not list((tmp_path / "nlp").glob(".*.tmp"))
 
 
-def test_six_axle_iso_c_bound_experiment_is_reproduces_scenario():
-    """The shipped bound experiment for the ISO C coherent road is reproduce's scenario: the same road
-    heights (source: :func:`experiments.reproduce.scenarios`), the same vehicle model, the same grid."""
+@pytest.mark.parametrize("file, road_name", [("six_axle_iso_c_bound.yaml", "iso8608_C_coherent"),
+                                             ("six_axle_figure9_bound.yaml", "paper_figure9")])
+def test_six_axle_bound_experiments_are_reproduces_scenarios(file, road_name):
+    """The shipped 6-axle bound experiments are reproduce's scenarios: the same road heights (source:
+    :func:`experiments.reproduce.scenarios`), the same vehicle model, the same grid, the same H-inf designs."""
     from pathlib import Path
 
     from experiments.config import build_experiment, load_experiment
     from experiments.reproduce import ReproduceSettings, scenarios
 
-    path = Path(__file__).resolve().parents[1] / "experiments" / "configs" / "six_axle_iso_c_bound.yaml"
+    path = Path(__file__).resolve().parents[1] / "experiments" / "configs" / file
     config = load_experiment(path)
     fast = config.model_copy(update={"controllers": [c for c in config.controllers if c.name != "hinf"]})
     built = build_experiment(fast)
     settings = ReproduceSettings()
-    scenario = next(s for s in scenarios(settings) if s.vehicle == "six_axle" and s.road_name == "iso8608_C_coherent")
+    scenario = next(s for s in scenarios(settings) if s.vehicle == "six_axle" and s.road_name == road_name)
     t = np.linspace(0.0, settings.duration, 2001)
     ours_road = np.asarray(built.roads[0].road.wheel_displacements(built.vehicles[0].plant, t))
     assert np.ptp(ours_road) > 0.01  # both tracks under every wheel, not a flat stretch
