@@ -73,6 +73,7 @@ __all__ = [
     "DesignSpec",
     "GeneralizedPlant",
     "build_generalized_plant",
+    "interconnect_lti",
     "design_from_dict",
     "load_design",
     "shipped_design",
@@ -722,10 +723,106 @@ def _named(weight: control.TransferFunction, name: str) -> control.StateSpace:
                       states=[f"x{i}" for i in range(system.nstates)])
 
 
+def interconnect_lti(blocks: Sequence[control.StateSpace], *, connections: Sequence[Sequence[str]],
+                     inplist: Sequence[str | Sequence[str]], outlist: Sequence[str | Sequence[str]],
+                     inputs: Sequence[str], outputs: Sequence[str], name: str) -> control.StateSpace:
+    """:func:`control.interconnect` of state-space blocks, its numbers computed at once.
+
+    python-control 0.10 builds an interconnection of linear blocks (``LinearICSystem``)
+    by linearizing it numerically (``InterconnectedSystem.linearize(0, 0)``): a forward
+    difference with step ``eps = 1e-6`` for every state and every input, each one
+    propagating the signal vector through every block in a fixed-point loop, twice (for
+    the state derivative and for the output). For the 6-axle plant (75 blocks, 93
+    differences) that was 0.24-0.32 s of the design. This does the same arithmetic for
+    all the differences at once: the vectors become the columns of one matrix, each
+    block's ``C x + D u`` and ``A x + B u`` one matrix product, the same fixed-point
+    loop (stopping when the block inputs repeat), the same division by ``eps``.
+
+    Why not exact state-space algebra (:func:`control.append` and
+    :meth:`control.StateSpace.feedback`)? It gives the same P to 1e-17 relative, but
+    the LMI synthesis downstream does not return the same controller for a P that
+    differs in the last bit: one ulp in one entry of the quarter car's A changed its
+    K by 9 % (a flat optimum of the coupling-margin solve; measured on main), so a
+    different P of the same accuracy would change every shipped controller.
+
+    Each entry here is computed as in python-control (a block's product of a matrix
+    and the perturbation has one nonzero term in every shipped design, so it is the
+    same rounded product whether BLAS forms it as a matrix-vector or a matrix-matrix
+    product): the same A, B, C, D bit for bit on every shipped design (tested), in
+    python-control's state order and with its state names (``<block>_<state>``).
+
+    Only the subset of :func:`control.interconnect`'s signal specs used by
+    :func:`build_generalized_plant` is accepted: every spec is ``"<block>.<signal>"``
+    (unit gain); ``connections`` are ``[input, output, output, ...]`` (the input is the
+    sum of the outputs); an ``inplist`` entry is one spec or a list of specs (one
+    external input driving several block inputs); an ``outlist`` entry is one block
+    output or a list of them (their sum). Like python-control it raises
+    ``RuntimeError`` on an algebraic loop.
+    """
+    eps = 1e-6      # python-control's default linearization step
+    index = {block.name: k for k, block in enumerate(blocks)}
+    in_offset = np.cumsum([0] + [block.ninputs for block in blocks])
+    out_offset = np.cumsum([0] + [block.noutputs for block in blocks])
+    state_offset = np.cumsum([0] + [block.nstates for block in blocks])
+
+    def locate(spec: str, kind: str) -> int:
+        block_name, _, signal = spec.partition(".")
+        block = blocks[index[block_name]]
+        table = block.input_index if kind == "input" else block.output_index
+        offset = in_offset if kind == "input" else out_offset
+        return int(offset[index[block_name]] + table[signal])
+
+    def specs(entry: str | Sequence[str]) -> Sequence[str]:
+        return [entry] if isinstance(entry, str) else entry
+
+    # python-control's connect_map, input_map and output_map (the latter on the block outputs)
+    connect_map = np.zeros((in_offset[-1], out_offset[-1]))
+    for connection in connections:
+        for source in connection[1:]:
+            connect_map[locate(connection[0], "input"), locate(source, "output")] += 1.0
+    input_map = np.zeros((in_offset[-1], len(inplist)))
+    for column, entry in enumerate(inplist):
+        for target in specs(entry):
+            input_map[locate(target, "input"), column] = 1.0
+    output_map = np.zeros((len(outlist), out_offset[-1]))
+    for row, entry in enumerate(outlist):
+        for source in specs(entry):
+            output_map[row, locate(source, "output")] += 1.0
+
+    n, m = int(state_offset[-1]), len(inplist)
+    # column k: the k-th forward difference (states first, then inputs) at x0 = 0, u0 = 0
+    x = np.zeros((n, n + m))
+    x[:, :n] = eps * np.eye(n)
+    u = np.zeros((m, n + m))
+    u[:, n:] = eps * np.eye(m)
+    matrices = [tuple(np.asarray(M, dtype=float) for M in (b.A, b.B, b.C, b.D)) for b in blocks]
+    states = [x[state_offset[k]:state_offset[k + 1]] for k in range(len(blocks))]
+    external = input_map @ u
+    block_inputs = external
+    for _ in range(len(blocks) + 1):         # python-control's bound on the fixed-point loop
+        block_outputs = np.concatenate([
+            C @ states[k] + D @ block_inputs[in_offset[k]:in_offset[k + 1]]
+            for k, (_, _, C, D) in enumerate(matrices)])
+        updated = connect_map @ block_outputs + external
+        if np.array_equal(updated, block_inputs):
+            break
+        block_inputs = updated
+    else:
+        raise RuntimeError("algebraic loop detected")
+    derivative = np.concatenate([
+        A @ states[k] + B @ block_inputs[in_offset[k]:in_offset[k + 1]]
+        for k, (A, B, _, _) in enumerate(matrices) if blocks[k].nstates])
+    output = output_map @ block_outputs
+    labels = [f"{block.name}_{state}" for block in blocks for state in block.state_labels]
+    return control.ss(derivative[:, :n] / eps, derivative[:, n:] / eps, output[:, :n] / eps, output[:, n:] / eps,
+                      inputs=list(inputs), outputs=list(outputs), states=labels, name=name)
+
+
 def build_generalized_plant(spec: DesignSpec, *, prescale: bool = True) -> GeneralizedPlant:
     """Weighted generalized plant of a design spec (see the module docstring).
 
-    P is assembled with :func:`control.interconnect` from the design model
+    P is assembled by :func:`interconnect_lti` (the numbers of
+    :func:`control.interconnect`, computed at once) from the design model
     ``plant.linear_model(c_nom)`` and one SISO state-space block per weight.
     Each weight is a minimal realization (the constructors in
     :mod:`synthesis.weights` return coprime transfer functions), and every
@@ -801,11 +898,8 @@ def build_generalized_plant(spec: DesignSpec, *, prescale: bool = True) -> Gener
         outlist.append([f"plant.{channel.signal}", f"W_n_{channel.signal}.out"])
         output_names.append(channel.signal)
 
-    interconnection = control.interconnect(blocks, connections=connections, inplist=inplist, outlist=outlist,
-                                           inputs=input_names, outputs=output_names, check_unused=False,
-                                           warn_duplicate=False, name="P")
-    P = control.ss(interconnection.A, interconnection.B, interconnection.C, interconnection.D,
-                   inputs=input_names, outputs=output_names, states=list(interconnection.state_labels), name="P")
+    P = interconnect_lti(blocks, connections=connections, inplist=inplist, outlist=outlist,
+                         inputs=input_names, outputs=output_names, name="P")
     if prescale:
         P = _prescale(P)
     return GeneralizedPlant(

@@ -21,8 +21,9 @@ import yaml
 from plants import QuarterCar
 from plants.multi_axle import MultiAxleVehicle
 from synthesis import weights
+import synthesis.design as design_module
 from synthesis.design import (DesignFileError, DesignSpec, build_generalized_plant, design_from_dict,
-                              load_design, synthesize)
+                              interconnect_lti, load_design, shipped_design, shipped_designs, synthesize)
 
 DESIGNS = Path(__file__).resolve().parents[1] / "synthesis" / "designs"
 QUARTER_CAR = DESIGNS / "quarter_car.yaml"
@@ -126,6 +127,79 @@ def test_generalized_plant_poles_are_those_of_its_blocks():
                                weights.makeweight(10.0, 20.0, 0.1).poles(),
                                weights.makeweight(1e-4, (300.0, 2.5e-4), 5e-3).poles(), [-10.0]])
     np.testing.assert_allclose(np.sort_complex(g.P.poles()), np.sort_complex(expected), rtol=1e-8)
+
+
+def _numeric_interconnect(blocks, *, connections, inplist, outlist, inputs, outputs, name):
+    """The reference of `interconnect_lti`: python-control's interconnect (numerical linearization)."""
+    system = control.interconnect(blocks, connections=connections, inplist=inplist, outlist=outlist,
+                                  inputs=inputs, outputs=outputs, check_unused=False, warn_duplicate=False,
+                                  name=name)
+    return control.ss(system.A, system.B, system.C, system.D, inputs=list(inputs), outputs=list(outputs),
+                      states=list(system.state_labels), name=name)
+
+
+def assert_same_system(new, reference, rtol=0.0):
+    """Same names and matrices: bit for bit (``rtol=0``), else to ``rtol`` (Frobenius, relative)."""
+    assert new.state_labels == reference.state_labels
+    assert new.input_labels == reference.input_labels and new.output_labels == reference.output_labels
+    for name in "ABCD":
+        M, R = np.asarray(getattr(new, name)), np.asarray(getattr(reference, name))
+        assert M.shape == R.shape, name
+        if rtol == 0.0:
+            assert np.array_equal(M, R), (name, np.abs(M - R).max())
+        else:
+            assert np.linalg.norm(M - R) <= rtol * np.linalg.norm(R), (name, np.linalg.norm(M - R))
+
+
+def _force_disturbed_small():
+    data = copy.deepcopy(SMALL)
+    data["disturbances"].append({"input": "u", "weight": {"constant": 500.0}})
+    return design_from_dict(data)
+
+
+@pytest.mark.parametrize("spec", [lambda: design_from_dict(SMALL), _force_disturbed_small,
+                                  *[lambda name=name: load_design(shipped_design(name)) for name in shipped_designs()]],
+                         ids=["small", "force_disturbance", *shipped_designs()])
+def test_generalized_plant_is_python_controls_interconnect_bit_for_bit(spec, monkeypatch):
+    # interconnect_lti against python-control's interconnect (which linearizes numerically,
+    # 0.3 s on the 6-axle plant): the same matrices bit for bit, state order and names. Bit
+    # for bit because the synthesis does not return the same K for a P one ulp away
+    # (interconnect_lti's docstring)
+    spec = spec()
+    fast = build_generalized_plant(spec, prescale=False).P
+    monkeypatch.setattr(design_module, "interconnect_lti", _numeric_interconnect)
+    reference = build_generalized_plant(spec, prescale=False).P
+    assert_same_system(fast, reference)
+
+
+def _random_block(rng, name, n, m, p):
+    return control.ss(rng.standard_normal((n, n)) - 3 * np.eye(n), rng.standard_normal((n, m)),
+                      rng.standard_normal((p, n)), rng.standard_normal((p, m)), name=name,
+                      inputs=[f"in{i}" for i in range(m)], outputs=[f"out{i}" for i in range(p)],
+                      states=[f"x{i}" for i in range(n)])
+
+
+def test_interconnect_lti_propagates_feedthrough_and_sums_like_interconnect():
+    # feedthrough along a chain of connections (G1 -> G2 -> static gain S), a block input fed by
+    # the sum of two outputs, one external input driving two block inputs, an output summing two;
+    # dense blocks, so products of several nonzero terms: equal to round-off, not bit for bit
+    rng = np.random.default_rng(3)
+    blocks = [_random_block(rng, "G1", 3, 2, 2), _random_block(rng, "G2", 2, 1, 2), _random_block(rng, "S", 0, 2, 1)]
+    options = dict(connections=[["G2.in0", "G1.out0", "G1.out1"], ["S.in0", "G2.out0"], ["S.in1", "G1.out1"]],
+                   inplist=["G1.in0", ["G1.in1", "S.in1"]], outlist=[["G2.out1", "S.out0"], "G1.out0"],
+                   inputs=["r0", "r1"], outputs=["y0", "y1"], name="chain")
+    assert_same_system(interconnect_lti(blocks, **options), _numeric_interconnect(blocks, **options), rtol=1e-12)
+
+
+def test_interconnect_lti_refuses_an_algebraic_loop_like_interconnect():
+    rng = np.random.default_rng(4)
+    blocks = [_random_block(rng, "G", 2, 1, 1), _random_block(rng, "S", 0, 1, 1)]
+    options = dict(connections=[["S.in0", "G.out0"], ["G.in0", "S.out0"]], inplist=["S.in0"], outlist=["G.out0"],
+                   inputs=["r"], outputs=["y"], name="loop")
+    with pytest.raises(RuntimeError, match="algebraic loop"):
+        _numeric_interconnect(blocks, **options)
+    with pytest.raises(RuntimeError, match="algebraic loop"):
+        interconnect_lti(blocks, **options)
 
 
 def test_disturbance_on_a_force_input_adds_to_the_control():
