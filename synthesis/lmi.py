@@ -781,6 +781,12 @@ def _coupling(v: _Vars, n: int):
 #: concurrently in two threads (`synthesis.symmetry.hinfsyn_mirror(parallel=True)`).
 CVXPY_LOCK = threading.RLock()
 
+#: Per-thread notification: ``SOLVER_STARTING.callback`` (if set in a thread) is called by
+#: `_solve` in that thread once the problem is canonicalized, just before Clarabel is called.
+#: `synthesis.symmetry` uses it to start the smaller half only when the larger one has done
+#: its cvxpy work (see `synthesis.symmetry._solve_halves_threaded`).
+SOLVER_STARTING = threading.local()
+
 
 def _solve(problem: cp.Problem, v: _Vars, settings: dict, stage: str, formulation: str,
            build_time: float, t_start: float) -> SolveStats:
@@ -789,6 +795,9 @@ def _solve(problem: cp.Problem, v: _Vars, settings: dict, stage: str, formulatio
         # so that only the Clarabel call runs without the lock
         with CVXPY_LOCK:
             data, chain, inverse = problem.get_problem_data(cp.CLARABEL, solver_opts=opts)
+        notify = getattr(SOLVER_STARTING, "callback", None)
+        if notify is not None:
+            notify()
         raw = chain.solve_via_data(problem, data, False, False, opts)
         with CVXPY_LOCK, warnings.catch_warnings():
             # cvxpy's generic "may be inaccurate" warning: reported by _raise_for_status

@@ -882,19 +882,31 @@ def _solve_halves_threaded(halves, lmi_options: Mapping, rank_tol: float):
     """Both halves at once, the larger in a second thread (see `synthesis.lmi.CVXPY_LOCK`:
     cvxpy work is serialized, the Clarabel solves overlap). One Clarabel thread per half.
 
+    The smaller half starts when the larger one is about to call Clarabel for the first
+    time (`synthesis.lmi.SOLVER_STARTING`), or has ended: until then the larger half's
+    Riccati iteration, cvxpy canonicalization and Clarabel set-up (which holds the GIL)
+    ran interleaved with the smaller half's and took 0.95 s instead of 0.52 s on the 6-axle
+    plant, all of it on the critical path. Each half computes what it did before (same
+    controller bit for bit); only the interleaving changes.
+
     The warnings module is not thread-safe, so the halves do not record their warnings
     themselves: one ``catch_warnings`` around both collects them.
     """
     import threading
+
+    from .lmi import SOLVER_STARTING
 
     solver_options = dict(lmi_options.get("solver_options") or {})
     solver_options.setdefault("max_threads", 1)
     lmi_options = {**lmi_options, "solver_options": solver_options}
     big = int(np.argmax([half.P.nstates for half in halves]))
     outcome: dict[int, tuple] = {}
+    big_solving = threading.Event()
 
     def solve(index: int) -> None:
         half = halves[index]
+        if index == big:
+            SOLVER_STARTING.callback = big_solving.set
         try:
             outcome[index] = ("ok", _solve_half(half, lmi_options, rank_tol))
         except (ArithmeticError, RuntimeError) as error:
@@ -903,6 +915,10 @@ def _solve_halves_threaded(halves, lmi_options: Mapping, rank_tol: float):
             outcome[index] = ("error", wrapped, error)
         except BaseException as error:  # re-raised in the caller's thread
             outcome[index] = ("error", error, None)
+        finally:
+            if index == big:
+                SOLVER_STARTING.callback = None
+                big_solving.set()
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -910,6 +926,7 @@ def _solve_halves_threaded(halves, lmi_options: Mapping, rank_tol: float):
                                   daemon=True)
         worker.start()
         try:
+            big_solving.wait()
             solve(1 - big)
         finally:
             worker.join()
@@ -1020,7 +1037,8 @@ def hinfsyn_mirror(P, nmeas: int, ncon: int, *, gamma: float | None = None, back
         False (default): solve the halves one after the other. True or
         "thread": at the same time, the larger one in a second thread (cvxpy
         calls serialized by `synthesis.lmi.CVXPY_LOCK`, the Clarabel solves,
-        which release the GIL, overlapping; no start-up cost). "process": the
+        which release the GIL, overlapping; no start-up cost; the smaller half
+        starts when the larger one first calls Clarabel). "process": the
         larger one in a worker process started by ``spawn``, never ``fork``
         (forking after Clarabel / OpenBLAS / CasADi threads have started can
         deadlock the child); the half's matrices and names are pickled to it

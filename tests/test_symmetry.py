@@ -247,6 +247,52 @@ def test_serial_and_parallel_solves_agree(two_axle, mirror_design):
         assert not multiprocessing.active_children()
 
 
+def test_threaded_halves_start_the_smaller_once_the_larger_calls_clarabel(two_axle, monkeypatch):
+    import threading
+
+    from cvxpy.reductions.solvers.solving_chain import SolvingChain
+
+    import synthesis.symmetry as symmetry
+
+    # parallel=True: the smaller half waits until the larger one (in the worker thread) is about
+    # to call Clarabel, so the larger half's cvxpy work and solver set-up are not interleaved
+    # with the smaller half's (they are on the critical path)
+    events = []
+    solve_half, solve_via_data = symmetry._solve_half, SolvingChain.solve_via_data
+
+    def recording_solve_half(half, *args):
+        events.append(("half", half.name, threading.current_thread() is threading.main_thread()))
+        return solve_half(half, *args)
+
+    def recording_solve_via_data(self, *args, **kwargs):
+        events.append(("clarabel", None, threading.current_thread() is threading.main_thread()))
+        return solve_via_data(self, *args, **kwargs)
+
+    monkeypatch.setattr(symmetry, "_solve_half", recording_solve_half)
+    monkeypatch.setattr(SolvingChain, "solve_via_data", recording_solve_via_data)
+    hinfsyn_mirror(two_axle.P, two_axle.nmeas, two_axle.ncon, parallel=True)
+    main_half = next(k for k, (kind, _, main) in enumerate(events) if kind == "half" and main)
+    worker_clarabel = next(k for k, (kind, _, main) in enumerate(events) if kind == "clarabel" and not main)
+    assert worker_clarabel < main_half
+    assert not any(main for _, _, main in events[:worker_clarabel])
+
+
+def test_threaded_halves_do_not_wait_for_a_larger_half_that_fails_before_clarabel(two_axle, monkeypatch):
+    import synthesis.symmetry as symmetry
+
+    solve_half = symmetry._solve_half
+    larger = max(split_mirror(two_axle.P, two_axle.nmeas, two_axle.ncon).halves, key=lambda h: h.P.nstates).name
+
+    def failing_solve_half(half, *args):
+        if half.name == larger:
+            raise RuntimeError("no Clarabel call")
+        return solve_half(half, *args)
+
+    monkeypatch.setattr(symmetry, "_solve_half", failing_solve_half)
+    with pytest.raises(RuntimeError, match=f"{larger} half .*no Clarabel call"):
+        hinfsyn_mirror(two_axle.P, two_axle.nmeas, two_axle.ncon, parallel=True)
+
+
 def _hanging_worker(connection, *args):
     """Stands in for a deadlocked worker: never answers."""
     import time
