@@ -40,6 +40,15 @@ def test_adjoint_gradient_equals_central_differences(plant):
         assert gradient @ d == pytest.approx((plus - minus) / (2 * eps), rel=1e-6, abs=1e-12)
 
 
+def test_compiled_functions_equal_the_interpreted_ones():
+    problem = _bump_problem(QuarterCar.paper(), duration=0.05)
+    c = np.linspace(2.0, 40.0, problem.n_samples)
+    interpreted = ReducedObjective(problem, 0.01, compile=False).value_and_gradient(c)
+    compiled = ReducedObjective(problem, 0.01, compile=True).value_and_gradient(c)
+    assert compiled[0] == pytest.approx(interpreted[0], rel=1e-12)
+    assert np.allclose(compiled[1], interpreted[1], rtol=1e-10, atol=1e-14)
+
+
 def test_reduced_solution_agrees_with_ipopt_on_the_quarter_car():
     """Two independent algorithms on the same OCP (multiple-shooting interior point with the exact
     Hessian; single-shooting L-BFGS-B with the adjoint gradient) reach the same optimum, limit binding."""

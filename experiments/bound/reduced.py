@@ -22,7 +22,6 @@ roads L-BFGS-B stops at worse local optima (`semiactive bench bound --levers`).
 from __future__ import annotations
 
 import os
-import tempfile
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -80,7 +79,7 @@ class ReducedObjective:
     travel_limit : float
         ``|x_def|`` bound [m].
     compile : bool, optional
-        Compile the two per-sample functions to C (default: for roads of at least
+        Compile the two per-sample functions to C (default: for a vehicle, or a road of at least
         :data:`experiments.bound.semiactive.JIT_MIN_SAMPLES` samples); the library is cached on disk.
     """
 
@@ -102,8 +101,8 @@ class ReducedObjective:
         gradient = ca.gradient(cost + ca.dot(lam + extra, z_next), ca.vertcat(z, cs))
         step = ca.Function("reduced_step", [z, cs, P, wy], [z_next, cost])
         adjoint = ca.Function("reduced_adjoint", [lam, z, cs, P, wy, extra], [gradient[:self.n_z], gradient[self.n_z:]])
-        if compile is None:
-            compile = problem.n_samples >= JIT_MIN_SAMPLES
+        if compile is None:  # a vehicle's sample is costly interpreted even on a short road
+            compile = problem.n_samples >= JIT_MIN_SAMPLES or self.n_c > 1
         if compile and not os.environ.get("SEMIACTIVE_NO_JIT"):
             step, adjoint = _compiled(step, adjoint)
         self._forward = step.mapaccum(self.N)
@@ -157,18 +156,12 @@ def _compiled(*functions: Any) -> tuple[Any, ...]:
 
     import casadi as ca
 
-    from controllers.ride_ocp import compiled_library
+    from experiments.bound.sample_functions import _compiled_library
 
     compiler = os.environ.get("CC", "gcc")
     if shutil.which(compiler) is None:
         return functions
-    with tempfile.TemporaryDirectory() as folder:
-        generator = ca.CodeGenerator("reduced.c", {"with_header": False})
-        for function in functions:
-            generator.add(function)
-        generator.generate(folder + os.sep)
-        library = compiled_library(os.path.join(folder, "reduced.c"), "reduced", compiler,
-                                   what="the reduced-space bound's functions")
+    library = _compiled_library(functions, "reduced", compiler)
     return tuple(ca.external(f.name(), str(library)) for f in functions)
 
 
