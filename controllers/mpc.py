@@ -42,7 +42,7 @@ from controllers.base import (ContinuousDynamics, Controller, ControllerOutput, 
                               per_corner)
 from controllers.lq import DEFAULT_FORCE_WEIGHT, DEFAULT_TRAVEL_WEIGHT, _filter_input, lq_design
 from controllers.ops import Ops
-from controllers.ride_ocp import OBJECTIVES, RideModel, compiled_nlpsol
+from controllers.ride_ocp import OBJECTIVES, RideModel, casadi_blas_threads, compiled_nlpsol
 from plants.validation import require_positive
 
 #: Coefficient scale of the decision variables [N s/m] (kN s/m).
@@ -208,7 +208,9 @@ class PreviewMPC(Controller):
         params = np.concatenate([z, self._road_ahead(k, road_now).ravel(order="F")])
         self.solves += 1
         try:
-            solution = self._solver(x0=(guess / _C_SCALE).ravel(order="F"), p=params, lbx=self._lbx, ubx=self._ubx)
+            with casadi_blas_threads(1):  # tiny BLAS calls: a second thread only spins
+                solution = self._solver(x0=(guess / _C_SCALE).ravel(order="F"), p=params, lbx=self._lbx,
+                                        ubx=self._ubx)
             stats = self._solver.stats()
             plan = np.asarray(solution["x"]).reshape(N, n_c).T * _C_SCALE
             ok = stats.get("return_status") in _USABLE and np.all(np.isfinite(plan))

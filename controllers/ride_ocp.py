@@ -40,9 +40,10 @@ sample of ``m`` steps is ``m`` such steps with the same ``c``.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 import control
@@ -516,3 +517,44 @@ def compiled_nlpsol(name: str, nlp: dict, options: dict) -> Any:
             os.chdir(cwd)
         library = compiled_library(os.path.join(folder, source), name, compiler, what="the NLP")
     return ca.nlpsol(name, "ipopt", str(library), options)
+
+
+@contextlib.contextmanager
+def casadi_blas_threads(count: int = 1) -> Iterator[None]:
+    """Limit the OpenBLAS that CasADi's IPOPT and MUMPS use to ``count`` threads, restored on exit.
+
+    CasADi ships its own OpenBLAS (``libcasadi-tp-openblas``), which threadpoolctl does not
+    find. Left at one thread per core, its idle worker spins in ``sched_yield`` between MUMPS's
+    BLAS calls: in a 6-axle bound solve one such thread had 30 s of system time against 11 s of
+    user time after a few minutes, competing with the solve itself on 2 cores (measured, eighth
+    session). A no-op when the library is not found.
+    """
+    library = _casadi_openblas()
+    if library is None:
+        yield
+        return
+    previous = int(library.openblas_get_num_threads())
+    library.openblas_set_num_threads(int(count))
+    try:
+        yield
+    finally:
+        library.openblas_set_num_threads(previous)
+
+
+def _casadi_openblas() -> Any:
+    """CasADi's bundled OpenBLAS through ctypes (the already loaded copy), or None."""
+    import ctypes
+    import glob
+    import os
+
+    import casadi
+
+    for path in sorted(glob.glob(os.path.join(os.path.dirname(casadi.__file__), "libcasadi-tp-openblas.so*"))):
+        try:
+            library = ctypes.CDLL(path)
+            library.openblas_get_num_threads.restype = ctypes.c_int
+            library.openblas_set_num_threads.argtypes = [ctypes.c_int]
+            return library
+        except (OSError, AttributeError):
+            continue
+    return None

@@ -87,3 +87,16 @@ def test_solver_levers_print_their_outcome(capsys):
     assert "L-BFGS-B (reduced_vdef): converged" in out and "IPOPT from the L-BFGS-B schedule" in out
     with pytest.raises(ValueError, match="unknown solver lever"):
         _solver_lever(problem, limit, passive, "newton")
+
+
+def test_casadi_blas_threads_limits_and_restores():
+    """CasADi's own OpenBLAS (which threadpoolctl does not see) is limited inside the block only."""
+    from controllers.ride_ocp import _casadi_openblas, casadi_blas_threads
+
+    library = _casadi_openblas()
+    if library is None:
+        pytest.skip("this CasADi build has no bundled OpenBLAS")
+    before = library.openblas_get_num_threads()
+    with casadi_blas_threads(1):
+        assert library.openblas_get_num_threads() == 1
+    assert library.openblas_get_num_threads() == before

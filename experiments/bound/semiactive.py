@@ -327,6 +327,7 @@ def solve_nlp(problem: BoundProblem, first: int, start: Rollout, travel_limit: f
     """
     import casadi as ca
 
+    from controllers.ride_ocp import casadi_blas_threads
     from experiments.bound.sample_functions import mapped_nlp_functions
 
     begin = time.perf_counter()
@@ -355,7 +356,8 @@ def solve_nlp(problem: BoundProblem, first: int, start: Rollout, travel_limit: f
         arguments["lam_g0"] = lam_g0
     if lam_x0 is not None:
         arguments["lam_x0"] = lam_x0
-    solution = solver(**arguments)
+    with casadi_blas_threads(1):  # MUMPS's BLAS on one thread (see casadi_blas_threads)
+        solution = solver(**arguments)
     stats = solver.stats()
     x = np.asarray(solution["x"]).ravel()
     W = x[:N * n_w].reshape(N, n_w)
