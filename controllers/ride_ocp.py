@@ -542,14 +542,22 @@ def casadi_blas_threads(count: int = 1) -> Iterator[None]:
 
 
 def _casadi_openblas() -> Any:
-    """CasADi's bundled OpenBLAS through ctypes (the already loaded copy), or None."""
+    """CasADi's bundled OpenBLAS as loaded in this process (through ctypes), or None if not loaded.
+
+    The wheel ships three identical copies (``.so``, ``.so.0``, ``.so.0.3``, not links): opening
+    another copy than the one IPOPT's MUMPS loaded would load a second, unused instance, so the
+    path is read from ``/proc/self/maps``. None before the IPOPT plugin is loaded (the solver
+    object loads it) or where the maps file does not exist.
+    """
     import ctypes
-    import glob
-    import os
 
-    import casadi
-
-    for path in sorted(glob.glob(os.path.join(os.path.dirname(casadi.__file__), "libcasadi-tp-openblas.so*"))):
+    try:
+        with open("/proc/self/maps") as maps:
+            paths = {line.split(None, 5)[5].strip() for line in maps
+                     if "libcasadi-tp-openblas" in line and len(line.split(None, 5)) == 6}
+    except OSError:
+        return None
+    for path in sorted(paths):
         try:
             library = ctypes.CDLL(path)
             library.openblas_get_num_threads.restype = ctypes.c_int

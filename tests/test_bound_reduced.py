@@ -90,12 +90,20 @@ def test_solver_levers_print_their_outcome(capsys):
 
 
 def test_casadi_blas_threads_limits_and_restores():
-    """CasADi's own OpenBLAS (which threadpoolctl does not see) is limited inside the block only."""
+    """CasADi's own OpenBLAS (which threadpoolctl does not see), the copy IPOPT loaded, is limited
+    inside the block only."""
+    import casadi as ca
+
     from controllers.ride_ocp import _casadi_openblas, casadi_blas_threads
 
+    x = ca.MX.sym("x")
+    ca.nlpsol("loads_ipopt", "ipopt", {"x": x, "f": x ** 2}, {"ipopt": {"print_level": 0}, "print_time": False})
     library = _casadi_openblas()
     if library is None:
         pytest.skip("this CasADi build has no bundled OpenBLAS")
+    with open("/proc/self/maps") as maps:
+        loaded = {line.split()[-1] for line in maps if "libcasadi-tp-openblas" in line}
+    assert len(loaded) == 1  # one instance: the limit reaches the copy MUMPS calls
     before = library.openblas_get_num_threads()
     with casadi_blas_threads(1):
         assert library.openblas_get_num_threads() == 1
