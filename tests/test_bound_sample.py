@@ -280,3 +280,12 @@ def test_six_axle_bound_experiments_are_reproduces_scenarios(file, road_name):
     expected = {("six_axle", "model_following")} | {(name, scheme) for vehicle, name, scheme in TUNED_DESIGNS.values()
                                                      if vehicle == "six_axle"}
     assert {(c.params.get("design"), c.params.get("scheme")) for c in config.controllers if c.name == "hinf"} == expected
+
+
+def test_bench_bound_iso_c_problem_is_the_experiments():
+    """``bench bound --full --six-axle-road iso_c`` solves six_axle_iso_c_bound.yaml's problem."""
+    from experiments.benchmarks.bound import _iso_c_problem
+
+    problem = _iso_c_problem()
+    assert (problem.name, problem.n_samples, problem.plant.n_corners) == ("six_axle/iso8608_C_coherent", 5000, 12)
+    assert (problem.damper.c_min, problem.damper.c_max) == (2000.0, 40000.0)

@@ -72,12 +72,31 @@ def main(args: Any) -> bool:
                BoundProblem(QuarterCar.paper(), damper, paper_figure5_road(), duration=5.0,
                             name="quarter_car/paper_figure5"), TARGET_QUARTER_CAR_SECONDS)
     if getattr(args, "full", False):
-        ok = _case("6-axle vehicle, Figure 9 stand-in",
-                   BoundProblem(MultiAxleVehicle.paper_six_axle(), damper, paper_figure9_road(), duration=5.0,
-                                name="six_axle/paper_figure9"), TARGET_SIX_AXLE_SECONDS) and ok
+        if getattr(args, "six_axle_road", "figure9") == "iso_c":
+            ok = _case("6-axle vehicle, ISO 8608 C coherent road (reproduce's)", _iso_c_problem(),
+                       TARGET_SIX_AXLE_SECONDS) and ok
+        else:
+            ok = _case("6-axle vehicle, Figure 9 stand-in",
+                       BoundProblem(MultiAxleVehicle.paper_six_axle(), damper, paper_figure9_road(), duration=5.0,
+                                    name="six_axle/paper_figure9"), TARGET_SIX_AXLE_SECONDS) and ok
     else:
         print("6-axle vehicle: skipped (pass --full; takes minutes)")
     return ok
+
+
+def _iso_c_problem() -> Any:
+    """The 6-axle problem of ``experiments/configs/six_axle_iso_c_bound.yaml`` (reproduce's ISO C coherent road)."""
+    from pathlib import Path
+
+    from experiments.bound.problem import BoundProblem
+    from experiments.config import build_experiment, load_experiment
+
+    path = Path(__file__).resolve().parents[1] / "configs" / "six_axle_iso_c_bound.yaml"
+    config = load_experiment(path)
+    built = build_experiment(config.model_copy(update={"controllers": []}))
+    vehicle, road, simulation = built.vehicles[0], built.roads[0], config.simulation
+    return BoundProblem(vehicle.plant, vehicle.damper, road.road, duration=simulation.duration, dt=simulation.dt,
+                        controller_dt=simulation.controller_dt, name=f"{vehicle.name}/{road.name}")
 
 
 #: The 6-axle levers of ``bench bound --levers``: (road seconds, start, IPOPT overrides, windows).

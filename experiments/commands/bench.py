@@ -81,6 +81,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                         help="bound: instead, the 6-axle IPOPT levers (warm starts, barrier options, overlapping "
                              "windows) and the reduced-space L-BFGS-B route on 0.25 s and 0.5 s roads "
                              "(about 15 CPU-min)")
+    parser.add_argument("--six-axle-road", choices=("figure9", "iso_c"), default="figure9",
+                        help="bound --full: the 6-axle road, the Figure 9 stand-in (default) or reproduce's ISO 8608 "
+                             "class C coherent road (experiments/configs/six_axle_iso_c_bound.yaml's)")
     parser.add_argument("--random", action="store_true",
                         help="synth: run the seeded random-plant family (6 classes, 2-24 states) instead")
     parser.add_argument("--backoff", type=_backoff, default=None, metavar="DELTA",
