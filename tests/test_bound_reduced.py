@@ -108,3 +108,16 @@ def test_casadi_blas_threads_limits_and_restores():
     with casadi_blas_threads(1):
         assert library.openblas_get_num_threads() == 1
     assert library.openblas_get_num_threads() == before
+
+
+def test_a_start_over_the_limit_by_round_off_still_counts_as_within():
+    """The passive car's OCP rollout may exceed its own harness travel (the default limit) by round-off;
+    it must stay the warm start rather than a far worse schedule that is strictly within the limit."""
+    problem = _bump_problem(QuarterCar.paper(), duration=0.2)
+    passive = passive_rollout(problem)
+    stiff = np.full((problem.n_samples, 1), 40000.0)  # travels less, rides far worse
+    assert stepper(problem).rollout(stiff).max_travel < passive.max_travel
+    limit = passive.max_travel * (1 - 2e-7)
+    found = solve_semiactive(problem, {"stiff": stiff, "passive": np.full((problem.n_samples, 1), PASSIVE_DAMPING)},
+                             limit, ipopt_options={"max_iter": 3})
+    assert found.warm_start == "passive"

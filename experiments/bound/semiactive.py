@@ -242,9 +242,12 @@ def solve_semiactive(problem: BoundProblem, warm_starts: dict[str, np.ndarray], 
     s = stepper(problem)
     rollouts = {label: s.rollout(c) for label, c in warm_starts.items()}
 
-    def feasible(r: Rollout) -> bool:
-        ok = r.max_travel <= travel_limit
-        return ok and (problem.tire_load_limit is None or r.max_tire_load <= problem.tire_load_limit)
+    def feasible(r: Rollout) -> bool:  # to LIMIT_RTOL: the default limit is the passive car's own harness travel,
+        # which its OCP rollout can exceed by round-off (2e-7 on the 6-axle ISO C road, where the start then
+        # fell to SH-ADD's schedule, ride index 3.6, and the solve slowed to a crawl)
+        ok = r.max_travel <= travel_limit * (1 + LIMIT_RTOL)
+        return ok and (problem.tire_load_limit is None
+                       or r.max_tire_load <= problem.tire_load_limit * (1 + LIMIT_RTOL))
 
     order = sorted(rollouts, key=lambda label: (not feasible(rollouts[label]), rollouts[label].mean_square))
     label = order[0]
