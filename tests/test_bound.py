@@ -190,6 +190,22 @@ def test_bound_command_brackets_causal_laws_and_replays(tmp_path, capsys, monkey
     assert (tmp_path / "out" / "quarter_car__bump8__damping.png").stat().st_size > 1000
 
 
+def test_bound_command_passes_max_iter_to_ipopt(tmp_path, capsys):
+    """``--max-iter`` reaches IPOPT (it was parsed and checked but not passed on before)."""
+    from experiments.bound.compute import MAX_RETRIES
+    from experiments.cli import main
+
+    path = tmp_path / "experiment.yaml"
+    path.write_text(_EXPERIMENT)
+    main(["bound", str(path), "-o", str(tmp_path / "out"), "--no-active", "--max-iter", "2"])
+    (bound,) = json.loads((tmp_path / "out" / "bound.json").read_text())["bounds"]
+    assert bound["ipopt"]["status"] == "Maximum_Iterations_Exceeded"
+    assert bound["ipopt"]["iterations"] <= 2 * (1 + MAX_RETRIES)  # each retry has the same limit
+    capsys.readouterr()
+    assert main(["bound", str(path), "-o", str(tmp_path / "out"), "--max-iter", "0"]) != 0
+    assert "--max-iter must be >= 1" in capsys.readouterr().err
+
+
 def test_bad_input_names_the_field():
     plant, road = QuarterCar.paper(), _bump()
 

@@ -88,15 +88,12 @@ def _iso_c_problem() -> Any:
     """The 6-axle problem of ``experiments/configs/six_axle_iso_c_bound.yaml`` (reproduce's ISO C coherent road)."""
     from pathlib import Path
 
-    from experiments.bound.problem import BoundProblem
+    from experiments.bound.problem import experiment_problem
     from experiments.config import build_experiment, load_experiment
 
-    path = Path(__file__).resolve().parents[1] / "configs" / "six_axle_iso_c_bound.yaml"
-    config = load_experiment(path)
+    config = load_experiment(Path(__file__).resolve().parents[1] / "configs" / "six_axle_iso_c_bound.yaml")
     built = build_experiment(config.model_copy(update={"controllers": []}))
-    vehicle, road, simulation = built.vehicles[0], built.roads[0], config.simulation
-    return BoundProblem(vehicle.plant, vehicle.damper, road.road, duration=simulation.duration, dt=simulation.dt,
-                        controller_dt=simulation.controller_dt, name=f"{vehicle.name}/{road.name}")
+    return experiment_problem(built.vehicles[0], built.roads[0], config.simulation)
 
 
 #: The 6-axle levers of ``bench bound --levers``: (road seconds, start, IPOPT overrides, windows).

@@ -216,3 +216,17 @@ class BoundProblem:
 def resolved_travel_limit(problem: BoundProblem, passive_travel: float) -> float:
     """The problem's travel limit, or the passive car's maximum travel ``passive_travel`` [m]."""
     return problem.travel_limit if problem.travel_limit is not None else float(passive_travel)
+
+
+def experiment_problem(vehicle: Any, road: Any, simulation: Any, **options: Any) -> BoundProblem:
+    """The bound problem of one vehicle x road of a built experiment, on its simulation grid.
+
+    ``vehicle`` and ``road`` are :class:`experiments.config.BuiltVehicle` / ``BuiltRoad``,
+    ``simulation`` the experiment's simulation settings; ``options`` are further
+    :class:`BoundProblem` fields (``objective``, ``travel_limit``, ...). The name is
+    ``"<vehicle>/<road>"``.
+    """
+    if simulation.controller_dt is None:
+        raise ValueError("simulation.controller_dt: the bound needs a controller sample period (the decision grid)")
+    return BoundProblem(vehicle.plant, vehicle.damper, road.road, duration=simulation.duration, dt=simulation.dt,
+                        controller_dt=simulation.controller_dt, name=f"{vehicle.name}/{road.name}", **options)

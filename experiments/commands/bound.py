@@ -47,7 +47,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("--tire-load-limit", type=_positive, default=None, metavar="RATIO",
                         help="|dynamic tyre force| / static load limit (default: none)")
     parser.add_argument("--no-active", action="store_true", help="skip the active lower bound")
-    parser.add_argument("--max-iter", type=int, default=None, help="IPOPT iteration limit (default 500)")
+    parser.add_argument("--max-iter", type=int, default=None, help="IPOPT iteration limit (default 500; on a vehicle 120, "
+                        "experiments.bound.semiactive.VEHICLE_IPOPT)")
     parser.add_argument("--mpc", action="store_true",
                         help="also run the preview MPC (0.2 s of each road ahead, the bound's objective; NumPy "
                              "engine, minutes on a vehicle) as a further law")
@@ -60,25 +61,21 @@ def run(args: argparse.Namespace) -> int:
     from experiments.bound.compute import compute_bound
     from experiments.bound.figure import damping_figure
     from experiments.bound.reproduce_section import MPC_LABEL
-    from experiments.bound.problem import BoundProblem
+    from experiments.bound.problem import experiment_problem
     from experiments.config import build_experiment, load_experiment
     from experiments.results import atomic_write_bytes
 
     config = load_experiment(args.experiment)
     built = build_experiment(config)
     simulation = config.simulation
-    if simulation.controller_dt is None:
-        raise ValueError("simulation.controller_dt: the bound needs a controller sample period (the decision grid)")
     if args.max_iter is not None and args.max_iter < 1:
         raise ValueError(f"--max-iter must be >= 1, got {args.max_iter}")
     ipopt = {} if args.max_iter is None else {"max_iter": args.max_iter}
     problems = []
     for vehicle in built.vehicles:  # build and validate every problem before the first solve
         for road in built.roads:
-            problem = BoundProblem(vehicle.plant, vehicle.damper, road.road, duration=simulation.duration,
-                                   dt=simulation.dt, controller_dt=simulation.controller_dt,
-                                   objective=args.objective, travel_limit=args.travel_limit,
-                                   tire_load_limit=args.tire_load_limit, name=f"{vehicle.name}/{road.name}")
+            problem = experiment_problem(vehicle, road, simulation, objective=args.objective,
+                                         travel_limit=args.travel_limit, tire_load_limit=args.tire_load_limit)
             causal = {c.label: c.controller for c in built.controllers if c.vehicle == vehicle.name}
             if args.mpc:  # it needs the road ahead, so it is built per road, minimizing the bound's objective
                 causal[MPC_LABEL] = registry.build("mpc", {"road": road.road, "sample_time": simulation.controller_dt,
@@ -91,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
     for vehicle, road, problem, causal in problems:
         print(f"{vehicle} / {road}:", flush=True)
         result = compute_bound(problem, causal, active=not args.no_active, engine=simulation.engine,
-                               log=lambda line: print(line, flush=True))
+                               ipopt_options=ipopt, log=lambda line: print(line, flush=True))
         summary = result.summary()
         summary.update(vehicle=vehicle, road=road)
         summaries.append(summary)
