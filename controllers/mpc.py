@@ -208,7 +208,7 @@ class PreviewMPC(Controller):
         params = np.concatenate([z, self._road_ahead(k, road_now).ravel(order="F")])
         self.solves += 1
         try:
-            with casadi_blas_threads(1):  # tiny BLAS calls: a second thread only spins
+            with casadi_blas_threads(1):  # one core per solve, as in the bound (casadi_blas_threads)
                 solution = self._solver(x0=(guess / _C_SCALE).ravel(order="F"), p=params, lbx=self._lbx,
                                         ubx=self._ubx)
             stats = self._solver.stats()

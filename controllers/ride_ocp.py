@@ -144,6 +144,8 @@ class RideModel:
         """
         filt = objective_filter(objective)
         body = plant.body_acceleration_output
+        if weights is not None and not isinstance(weights, Mapping):
+            raise ValueError(f"weights must be a mapping of plant output -> weight, got {weights!r}")
         weights = {body: 1.0} if weights is None else dict(weights)
         if body not in weights:
             raise ValueError(f"weights must include the body acceleration output {body!r}, got {sorted(weights)}")
@@ -524,10 +526,12 @@ def casadi_blas_threads(count: int = 1) -> Iterator[None]:
     """Limit the OpenBLAS that CasADi's IPOPT and MUMPS use to ``count`` threads, restored on exit.
 
     CasADi ships its own OpenBLAS (``libcasadi-tp-openblas``), which threadpoolctl does not
-    find. Left at one thread per core, its idle worker spins in ``sched_yield`` between MUMPS's
-    BLAS calls: in a 6-axle bound solve one such thread had 30 s of system time against 11 s of
-    user time after a few minutes, competing with the solve itself on 2 cores (measured, eighth
-    session). A no-op when the library is not found.
+    find; it starts one thread per core. In a 6-axle bound solve that crawled (eighth session)
+    its worker thread had 30 s of system time against 11 s of user time beside MUMPS on 2 cores;
+    limited, the worker stays idle. The crawl itself had another cause (a bad warm start, see
+    :func:`experiments.bound.semiactive.solve_semiactive`), and no speed-up from the limit was
+    measured: it keeps the solve on the one core it is timed on. A no-op when the library is not
+    loaded.
     """
     library = _casadi_openblas()
     if library is None:

@@ -18,11 +18,14 @@ def _bump_problem(plant, duration: float = 0.2, **kwargs) -> BoundProblem:
     return BoundProblem(plant, SemiActiveDamper.paper(), road, duration=duration, **kwargs)
 
 
-@pytest.mark.parametrize("plant", [QuarterCar.paper(), MultiAxleVehicle.paper_six_axle()], ids=["quarter", "six"])
-def test_adjoint_gradient_equals_central_differences(plant):
-    """The adjoint sweep's gradient (objective and augmented-Lagrangian term) against central differences
-    of the forward simulation along random directions (an independent check: no derivative code)."""
-    problem = _bump_problem(plant, duration=0.05, dt=1e-4, controller_dt=1e-3)
+@pytest.mark.parametrize("plant, tire_load_limit", [(QuarterCar.paper(), None), (QuarterCar.paper(), 0.05),
+                                                    (MultiAxleVehicle.paper_six_axle(), None)],
+                         ids=["quarter", "quarter-tyre-limit", "six"])
+def test_adjoint_gradient_equals_central_differences(plant, tire_load_limit):
+    """The adjoint sweep's gradient (objective and augmented-Lagrangian term, with the tyre-load rows too)
+    against central differences of the forward simulation along random directions (an independent check:
+    no derivative code)."""
+    problem = _bump_problem(plant, duration=0.05, dt=1e-4, controller_dt=1e-3, tire_load_limit=tire_load_limit)
     objective = ReducedObjective(problem, travel_limit=0.002, compile=False)
     rng = np.random.default_rng(3)
     c = rng.uniform(2.0, 30.0, objective.N * objective.n_c)  # kN s/m
@@ -31,13 +34,13 @@ def test_adjoint_gradient_equals_central_differences(plant):
         excess = np.maximum(0.0, np.abs(g) - 0.5)
         return 50.0 * float((excess ** 2).sum()), 100.0 * excess * np.sign(g)
 
-    _, gradient, _ = objective.value_and_gradient(c, penalty)
+    value, gradient, _ = objective.value_and_gradient(c, penalty)
     for _ in range(3):
         d = rng.standard_normal(c.size)
-        eps = 1e-5
+        eps = 1e-4  # truncation ~ eps^2; the round-off of the difference, ~1e-16 |value| / eps, bounds abs
         plus = objective.value_and_gradient(c + eps * d, penalty)[0]
         minus = objective.value_and_gradient(c - eps * d, penalty)[0]
-        assert gradient @ d == pytest.approx((plus - minus) / (2 * eps), rel=1e-6, abs=1e-12)
+        assert gradient @ d == pytest.approx((plus - minus) / (2 * eps), rel=1e-6, abs=1e-10 * max(1.0, abs(value)))
 
 
 def test_compiled_functions_equal_the_interpreted_ones():
@@ -67,11 +70,17 @@ def test_reduced_solution_agrees_with_ipopt_on_the_quarter_car():
     assert reduced.rollout.mean_square < passive.mean_square
 
 
-def test_bad_scale_is_named():
+def test_bad_input_is_named():
     problem = _bump_problem(QuarterCar.paper(), duration=0.05)
+    start = np.full((problem.n_samples, 1), PASSIVE_DAMPING)
     with pytest.raises(ValueError, match="scale"):
-        solve_reduced(problem, np.full((problem.n_samples, 1), PASSIVE_DAMPING), 0.01, scale="log")
-    assert stepper(problem) is stepper(problem)
+        solve_reduced(problem, start, 0.01, scale="log")
+    with pytest.raises(ValueError, match="travel_limit"):
+        solve_reduced(problem, start, -0.01)
+    with pytest.raises(ValueError, match=r"start_c must have shape \(50, 1\)"):
+        solve_reduced(problem, start[:-1], 0.01)
+    with pytest.raises(ValueError, match="max_iter"):
+        solve_reduced(problem, start, 0.01, max_iter=0)
 
 
 def test_solver_levers_print_their_outcome(capsys):

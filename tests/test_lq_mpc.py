@@ -106,8 +106,10 @@ def test_mpc_on_the_six_axle_vehicle_uses_a_limited_memory_hessian(monkeypatch):
 
     assert weighted(metrics) < weighted(passive)
     assert np.all((result.damping >= 2000 - 1e-9) & (result.damping <= 40000 + 1e-9))
-    with pytest.raises(ValueError, match="weights"):
+    with pytest.raises(ValueError, match=r"weights: \['a_yaw'\] are not outputs of the plant"):
         controllers.build("mpc", {"weights": {"a_heave": 1.0, "a_yaw": 1.0}}, plant, damper)
+    with pytest.raises(ValueError, match="weights must be a mapping"):
+        controllers.build("mpc", {"weights": [1.0, 2.0]}, plant, damper)
 
 
 def test_compiled_nlpsol_compiles_once_into_the_cache(tmp_path, monkeypatch):

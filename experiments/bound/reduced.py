@@ -195,13 +195,22 @@ def solve_reduced(problem: BoundProblem, start_c: np.ndarray, travel_limit: floa
     """
     from scipy.optimize import minimize
 
+    from plants.validation import require_positive
+
     if scale not in ("vdef", "none"):
         raise ValueError(f"scale must be 'vdef' or 'none', got {scale!r}")
+    travel_limit = require_positive("travel_limit", travel_limit)
+    for name, value in (("max_iter", max_iter), ("outer", outer), ("memory", memory)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    expected = (problem.n_samples, problem.plant.n_corners)
+    if np.shape(start_c) != expected:
+        raise ValueError(f"start_c must have shape {expected} (samples, corners) [N s/m], got {np.shape(start_c)}")
     begin = time.perf_counter()
     objective = ReducedObjective(problem, travel_limit)
     N, n_c = objective.N, objective.n_c
     c_min, c_max = float(problem.damper.c_min), float(problem.damper.c_max)
-    start = np.clip(np.asarray(start_c, float).reshape(N, n_c), c_min, c_max)
+    start = np.clip(np.asarray(start_c, float), c_min, c_max)
     start_rollout = stepper(problem).rollout(start)
     objective.J_ref = max(start_rollout.mean_square * problem.duration, 1e-30)
     if scale == "vdef":

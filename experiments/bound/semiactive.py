@@ -359,7 +359,7 @@ def solve_nlp(problem: BoundProblem, first: int, start: Rollout, travel_limit: f
         arguments["lam_g0"] = lam_g0
     if lam_x0 is not None:
         arguments["lam_x0"] = lam_x0
-    with casadi_blas_threads(1):  # MUMPS's BLAS on one thread (see casadi_blas_threads)
+    with casadi_blas_threads(1):  # MUMPS's BLAS on one thread (casadi_blas_threads)
         solution = solver(**arguments)
     stats = solver.stats()
     x = np.asarray(solution["x"]).ravel()
