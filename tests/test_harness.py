@@ -416,6 +416,22 @@ def test_bench_synth_random_backoff_is_validated_and_passed_through(capsys, monk
         synth_family.bench_family(sizes=(2,), classes=("regular",), backoff=-0.1)
 
 
+def test_bench_family_reports_the_controller_pole_that_runs_off_as_the_backoff_shrinks():
+    """The trade-off behind the default back-off: as the level nears gamma_opt, I - XY
+    becomes singular (Gahinet & Apkarian 1994, the controller order drops at the optimum),
+    and the LMI controller gets one pole about 1 / backoff fast. The table's `K pole/P`
+    column shows it, and its ||K|| grows with it; the achieved ratio meets the level."""
+    from experiments.benchmarks import synth_family
+
+    rows = {bo: synth_family.bench_family(sizes=(2,), classes=("d11",), backoff=bo)[0] for bo in (0.01, 0.002)}
+    coarse, fine = rows[0.01], rows[0.002]
+    assert coarse.lmi_certified and fine.lmi_certified
+    assert 3.0 < fine.lmi_pole_ratio / coarse.lmi_pole_ratio < 8.0          # 1/backoff: 5x
+    assert fine.lmi_k_norm > 2.0 * coarse.lmi_k_norm
+    assert fine.lmi_norm / fine.lmi_gamma_opt <= 1.002 * (1 + 1e-9)
+    assert "K pole/P" in synth_family.format_family([coarse]).splitlines()[0]
+
+
 @pytest.mark.slow
 def test_bench_sim_runs_and_reports_targets(capsys):
     from experiments.cli import main

@@ -130,6 +130,10 @@ class FamilyRow:
         [s] `hinfsyn` wall time (certificate included).
     lmi_k_norm : float
         ``||[Ak Bk; Ck Dk]||`` of the LMI controller.
+    lmi_pole_ratio : float
+        Largest ``|eig(Ak)|`` of the LMI controller over the plant's largest ``|eig(A)|``:
+        the pole that runs off as the back-off shrinks (about ``1 / backoff``) and
+        makes ``||K||`` grow.
     slycot_gamma, slycot_norm : float
         Reported gamma and verified norm of its own closed loop (nan if not verified).
     slycot_time : float
@@ -148,6 +152,7 @@ class FamilyRow:
     lmi_certified: bool
     lmi_time: float
     lmi_k_norm: float
+    lmi_pole_ratio: float
     slycot_gamma: float
     slycot_norm: float
     slycot_time: float
@@ -170,10 +175,12 @@ def bench_family(sizes=DEFAULT_SIZES, seed: int = 0, classes=CLASSES, **hinfsyn_
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 res = hinfsyn(P, ny, nu, **hinfsyn_options)
+            plant_pole = float(np.abs(np.linalg.eigvals(np.asarray(P.A, dtype=float))).max())
             lmi = (res.gamma_opt, res.certified_norm, res.certificate.certified,
-                   res.conditioning.controller_matrix_norm)
+                   res.conditioning.controller_matrix_norm,
+                   res.conditioning.controller_fastest_pole / plant_pole if plant_pole > 0 else math.nan)
         except (SynthesisError, ValueError) as exc:
-            lmi = (math.nan, math.nan, False, math.nan)
+            lmi = (math.nan, math.nan, False, math.nan, math.nan)
             errors.append(f"lmi: {type(exc).__name__}: {str(exc)[:160]}")
         lmi_time = time.perf_counter() - start
         start = time.perf_counter()
@@ -193,7 +200,7 @@ def bench_family(sizes=DEFAULT_SIZES, seed: int = 0, classes=CLASSES, **hinfsyn_
             s_gamma = s_norm = s_k = math.nan
             errors.append(f"slycot: {str(exc)[:100]}")
         verified = [v for v in (lmi[1] if lmi[2] else math.nan, s_norm) if math.isfinite(v)]
-        rows.append(FamilyRow(kind, n, nu, ny, lmi[0], lmi[1], lmi[2], lmi_time, lmi[3], s_gamma,
+        rows.append(FamilyRow(kind, n, nu, ny, lmi[0], lmi[1], lmi[2], lmi_time, lmi[3], lmi[4], s_gamma,
                               s_norm, s_time, s_k, min(verified) if verified else math.nan,
                               "; ".join(errors)))
     return rows
@@ -211,9 +218,10 @@ def _worst(values):
 
 def format_family(rows: list[FamilyRow]) -> str:
     """Per-class table: certified %, achieved / best verified (median, worst), gamma_opt /
-    best verified (worst), ||K|| (median, LMI vs slycot), time ratio to slycot (median)."""
+    best verified (worst), ||K|| (median, LMI vs slycot), K's fastest pole over the plant's
+    (median), time ratio to slycot (median)."""
     head = (f"{'class':<15}{'plants':>7}{'LMI cert':>9}{'slycot ok':>10}{'ach/best med':>13}"
-            f"{'worst':>8}{'g_opt/best max':>15}{'||K|| LMI':>11}{'slycot':>9}{'t/slycot':>9}")
+            f"{'worst':>8}{'g_opt/best max':>15}{'||K|| LMI':>11}{'slycot':>9}{'K pole/P':>9}{'t/slycot':>9}")
     lines = [head]
     for kind in dict.fromkeys(r.kind for r in rows):
         rs = [r for r in rows if r.kind == kind]
@@ -224,7 +232,8 @@ def format_family(rows: list[FamilyRow]) -> str:
         tr = [r.lmi_time / r.slycot_time for r in rs if math.isfinite(r.slycot_norm) and r.slycot_time > 0]
         lines.append(f"{kind:<15}{len(rs):>7}{100 * cert / len(rs):>8.0f}%{ok:>10}{_median(ratio):>13.4f}"
                      f"{_worst(ratio):>8.4f}{_worst(gap):>15.5f}{_median([r.lmi_k_norm for r in rs]):>11.3g}"
-                     f"{_median([r.slycot_k_norm for r in rs]):>9.3g}{_median(tr):>9.2f}")
+                     f"{_median([r.slycot_k_norm for r in rs]):>9.3g}"
+                     f"{_median([r.lmi_pole_ratio for r in rs]):>9.3g}{_median(tr):>9.2f}")
     for r in rows:
         if r.error and (not r.lmi_certified or "lmi" in r.error):
             lines.append(f"  {r.kind} n={r.n}: {r.error}")
