@@ -16,9 +16,9 @@ objective (mean square of the performance output), with
   cost ``z' P z`` from the clipped-LQ design's Riccati solution
   (:func:`controllers.lq.lq_gain`'s problem), standing for the road beyond
   the horizon;
-* a fixed budget per solve (``max_iter`` IPOPT iterations and
-  ``max_cpu_time``), warm-started from the previous plan shifted by one
-  block. A solve that fails (IPOPT error, non-finite plan) falls back to the
+* a fixed budget per solve (``max_iter`` IPOPT iterations; optionally
+  ``max_cpu_time``, which makes the result depend on the machine's load),
+  warm-started from the previous plan shifted by one block. A solve that fails (IPOPT error, non-finite plan) falls back to the
   clipped-LQ law for that block; :attr:`PreviewMPC.fallbacks` counts them.
 
 Between re-plans (every ``replan_every`` seconds, default one block) the plan
@@ -73,8 +73,12 @@ class PreviewMPC(Controller):
         Soft travel price [1/s^4] (the clipped-LQ law's unit).
     max_iter : int
         IPOPT iterations per solve.
-    max_cpu_time : float
-        IPOPT CPU time per solve [s].
+    max_cpu_time : float, optional
+        IPOPT CPU time per solve [s], to emulate a real-time budget. Default None: no time
+        limit, only ``max_iter``, so that a run repeats exactly on any machine and load.
+        (Measured, ninth session: with 0.2 s on the 6-axle Figure 9 stand-in at load 2-3, 3 of
+        1001 solves stopped at the time limit and the ride index moved by about 1 %; such
+        solves are counted in :attr:`time_limited`.)
     sample_time : float
         Controller period [s]; must equal the harness's.
     weights : Mapping[str, float], optional
@@ -96,7 +100,7 @@ class PreviewMPC(Controller):
 
     def __init__(self, plant: Any, damper: Any, road: Any = None, preview: float = 0.2,
                  prediction_step: float = 5e-3, replan_every: float | None = None, objective: str = "rms_accel",
-                 travel_weight: float = DEFAULT_TRAVEL_WEIGHT, max_iter: int = 15, max_cpu_time: float = 0.2,
+                 travel_weight: float = DEFAULT_TRAVEL_WEIGHT, max_iter: int = 15, max_cpu_time: float | None = None,
                  sample_time: float = 1e-3, weights: Mapping[str, float] | None = None) -> None:
         super().__init__(plant, damper)
         # measured (seventh session): for the paper's 6-axle vehicle the exact-Hessian single-shooting NLP
@@ -122,7 +126,8 @@ class PreviewMPC(Controller):
         self.n_blocks = max(1, int(round(self.preview / self.prediction_step)))
         self.road, self.objective = road, objective
         self.travel_weight = require_positive("travel_weight", travel_weight)
-        self.max_iter, self.max_cpu_time = max_iter, require_positive("max_cpu_time", max_cpu_time)
+        self.max_iter = max_iter
+        self.max_cpu_time = None if max_cpu_time is None else require_positive("max_cpu_time", max_cpu_time)
         model = RideModel.build(plant, objective, weights)
         self.model = model
         self.state_names = tuple(plant.linear_model(0.0).state_labels)
@@ -135,6 +140,7 @@ class PreviewMPC(Controller):
         self.n_states = 1  # sample counter (the plan itself is host-side state, see update)
         self._build_solver()
         self.fallbacks = 0
+        self.time_limited = 0  # solves stopped by max_cpu_time (their plan is used)
         self.solves = 0
         self.iterations = 0
         self._plan: np.ndarray | None = None
@@ -158,8 +164,10 @@ class PreviewMPC(Controller):
             cost = cost + c_j + self.travel_weight * self.prediction_step * ca.sumsqr(ca.mtimes(C_def, z))
         cost = cost + ca.mtimes([z.T, ca.DM(self.terminal), z])
         nlp = {"x": ca.vec(C), "p": ca.vertcat(z0, ca.vec(R)), "f": cost / self.preview}
-        ipopt = {"max_iter": self.max_iter, "max_cpu_time": self.max_cpu_time, "print_level": 0,
+        ipopt = {"max_iter": self.max_iter, "print_level": 0,
                  "sb": "yes", "tol": 1e-6, "mu_init": 1e-3, "bound_push": 1e-6, "bound_frac": 1e-6}
+        if self.max_cpu_time is not None:
+            ipopt["max_cpu_time"] = self.max_cpu_time
         if not self.exact_hessian:
             ipopt["hessian_approximation"] = "limited-memory"
         options = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
@@ -215,6 +223,7 @@ class PreviewMPC(Controller):
             plan = np.asarray(solution["x"]).reshape(N, n_c).T * _C_SCALE
             ok = stats.get("return_status") in _USABLE and np.all(np.isfinite(plan))
             self.iterations += int(stats.get("iter_count", 0))
+            self.time_limited += stats.get("return_status") == "Maximum_CpuTime_Exceeded"
         except RuntimeError:
             ok = False
         if not ok:

@@ -88,6 +88,25 @@ def test_mpc_with_preview_through_the_registry(monkeypatch):
         controllers.build("mpc", {"max_iter": 0}, plant, damper)
 
 
+def test_mpc_budget_is_iterations_only_by_default_so_runs_repeat(monkeypatch):
+    """Without max_cpu_time a run depends on nothing but its inputs: two runs give the same
+    schedule bit for bit and no solve is time-limited. With a CPU limit that every solve
+    exceeds, each solve is counted in time_limited (its iterate is still the plan); a CPU limit
+    that is not a positive number is named."""
+    monkeypatch.setenv("SEMIACTIVE_NO_JIT", "1")
+    params = {"road": ROAD, "preview": 0.04, "prediction_step": 0.01, "max_iter": 10}
+    first, run_a, _ = _run("mpc", params, duration=0.1)
+    _, run_b, _ = _run("mpc", params, duration=0.1)
+    assert first.max_cpu_time is None and first.time_limited == 0 and first.solves >= 10
+    assert np.array_equal(run_a.damping, run_b.damping)
+    limited, _, _ = _run("mpc", {**params, "max_cpu_time": 1e-9}, duration=0.05)
+    assert limited.time_limited == limited.solves >= 5
+    plant, damper = QuarterCar.paper(), SemiActiveDamper.paper()
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="max_cpu_time"):
+            controllers.build("mpc", {"max_cpu_time": bad}, plant, damper)
+
+
 def test_mpc_on_the_six_axle_vehicle_uses_a_limited_memory_hessian(monkeypatch):
     """The 6-axle vehicle (12 corners): IPOPT's L-BFGS Hessian (its exact-Hessian NLP does not build, see
     PreviewMPC), heave, pitch and roll weighted as the bound weighs them; runs, stays in the damper's
