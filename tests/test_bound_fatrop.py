@@ -79,3 +79,13 @@ def test_bad_fatrop_options_are_named():
     problem = _bump_problem(duration=0.05)
     with pytest.raises(ValueError, match=r"start_c must have shape \(50, 1\)"):
         solve_semiactive_fatrop(problem, np.full((49, 1), PASSIVE_DAMPING), 0.01)
+
+
+def test_fatrop_lever_prints_its_outcome(capsys):
+    """``bench bound --levers``'s FATROP entries run (on a quarter car here, seconds)."""
+    from experiments.benchmarks.bound import _fatrop_lever
+
+    problem = _bump_problem(duration=0.2)
+    passive = np.full((problem.n_samples, 1), PASSIVE_DAMPING)
+    _fatrop_lever(problem, passive_rollout(problem).max_travel, passive, {"mu_init": 1e-2})
+    assert "FATROP {'mu_init': 0.01}: Solve_Succeeded" in capsys.readouterr().out

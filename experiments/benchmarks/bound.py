@@ -130,6 +130,15 @@ SOLVER_LEVERS: tuple[tuple[float, str], ...] = (
     (0.5, "reduced_vdef"),
 )
 
+#: FATROP (:mod:`experiments.bound.fatrop`: the same scaled NLP, stage-wise, Riccati recursion instead of
+#: MUMPS) from the passive car: (road seconds, overrides of :data:`experiments.bound.fatrop.DEFAULT_FATROP`).
+FATROP_LEVERS: tuple[tuple[float, dict], ...] = (
+    (0.25, {}),
+    (0.25, {"mu_init": 1e-1}),
+    (0.25, {"mu_init": 1e-5}),
+    (0.5, {}),
+)
+
 
 def levers(args: Any) -> bool:
     """The 6-axle IPOPT levers on the Figure 9 stand-in cut to 0.25 s and 0.5 s (:data:`LEVERS`), then the
@@ -182,8 +191,24 @@ def levers(args: Any) -> bool:
     for duration, method in SOLVER_LEVERS:
         problem, limit, runs = problems[duration]
         _solver_lever(problem, limit, runs["passive"].damping, method)
+    for duration, overrides in FATROP_LEVERS:
+        problem, limit, runs = problems[duration]
+        _fatrop_lever(problem, limit, runs["passive"].damping, overrides)
     print(f"load average after: {os.getloadavg()[0]:.1f}")
     return True
+
+
+def _fatrop_lever(problem: Any, limit: float, passive_damping: Any, overrides: dict) -> None:
+    """One entry of :data:`FATROP_LEVERS`, printed like the IPOPT levers (the library compile, once per
+    plant and cached, is outside the timed solve: :func:`experiments.bound.fatrop.sample_function` first)."""
+    from experiments.bound.fatrop import sample_function, solve_semiactive_fatrop
+
+    sample_function(problem)
+    cpu = _cpu_seconds()
+    found = solve_semiactive_fatrop(problem, passive_damping, limit, fatrop_overrides=overrides, label="passive")
+    cpu = _cpu_seconds() - cpu
+    print(f"  {problem.duration:g} s, from passive, FATROP {overrides or 'default options'}: {found.status}, "
+          f"{found.iterations} iterations, {cpu:.1f} s CPU, ride index {problem.metric_of(found.rollout.mean_square):.5f}")
 
 
 def _solver_lever(problem: Any, limit: float, passive_damping: Any, method: str) -> None:
