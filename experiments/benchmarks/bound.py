@@ -208,7 +208,8 @@ def _fatrop_lever(problem: Any, limit: float, passive_damping: Any, overrides: d
     found = solve_semiactive_fatrop(problem, passive_damping, limit, fatrop_overrides=overrides, label="passive")
     cpu = _cpu_seconds() - cpu
     print(f"  {problem.duration:g} s, from passive, FATROP {overrides or 'default options'}: {found.status}, "
-          f"{found.iterations} iterations, {cpu:.1f} s CPU, ride index {problem.metric_of(found.rollout.mean_square):.5f}")
+          f"{found.iterations} iterations, {cpu:.1f} s CPU, "
+          f"ride index {problem.metric_of(found.rollout.mean_square):.5f}")
 
 
 def _solver_lever(problem: Any, limit: float, passive_damping: Any, method: str) -> None:

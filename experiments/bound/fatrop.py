@@ -16,7 +16,15 @@ also holds the derivatives CasADi's AD asks for when it differentiates that
 call (named by CasADi's convention, :func:`differentiable_sample`): the
 Jacobian ``jac_<f>``, the reverse derivative ``adj1_<f>`` (the gradient of
 the Lagrangian) and its Jacobian ``jac_adj1_<f>`` (the Hessian). So the
-Hessian of the whole horizon is again one compiled per-sample Hessian, mapped.
+Hessian of the whole horizon is again one compiled per-sample Hessian, mapped
+-- but CasADi's AD multiplies each sample's block by its colouring's seed
+directions in its virtual machine, which costs 4-6 times the block itself.
+
+A measurement (``semiactive bench bound --levers``), not used by
+:func:`experiments.bound.compute.compute_bound`: on the 6-axle it converges to
+the same (or a better) local optimum as IPOPT, but needs as many iterations,
+each slower, and CasADi 3.8.2's interface setup is quadratic in the samples
+(minutes at 1000, tens of minutes at 5000); the numbers are in the README.
 """
 
 from __future__ import annotations
@@ -76,20 +84,21 @@ def differentiable_sample(model: Any, m: int, h: float, c_max: float, *, name: s
     zn = z_next / S
     inputs, in_names = [zs, cs, P, S, wy], ["zs", "cs", "P", "S", "wy"]
     outputs, out_names = [zn, cost], ["zn", "cost"]
-    active = (0, 1)  # inputs with derivatives (zs, cs)
     fname = f"{name}_fatrop_eval"
     f = ca.Function(fname, inputs, outputs, in_names, out_names)
 
     def empty_like(e: Any) -> Any:  # a nominal-output input: CasADi passes no values
         return ca.SX(ca.Sparsity(e.size1(), e.size2()))
 
-    def jacobian_function(func_name: str, ins: list, in_nm: list, outs: list, out_nm: list) -> Any:
-        """CasADi's Jacobian signature: (inputs, out_<outputs>) -> jac_<o>_<i> for every o, i."""
+    def jacobian_function(func_name: str, ins: list, in_nm: list, outs: list, out_nm: list,
+                          active: tuple[int, ...]) -> Any:
+        """CasADi's Jacobian signature: (inputs, out_<outputs>) -> jac_<o>_<i> for every o, i; the blocks
+        of the inputs not in ``active`` are structurally zero."""
         nominal = [empty_like(o) for o in outs]
         blocks, names = [], []
         for o, on in zip(outs, out_nm):
             for j, (i, inm) in enumerate(zip(ins, in_nm)):
-                if j in active_of[func_name] and o.nnz() > 0:
+                if j in active and o.nnz() > 0:
                     blocks.append(ca.densify(ca.jacobian(ca.vec(o), ca.vec(i))))
                 else:
                     blocks.append(ca.SX(ca.Sparsity(o.numel(), i.numel())))
@@ -106,10 +115,10 @@ def differentiable_sample(model: Any, m: int, h: float, c_max: float, *, name: s
     adj_in_names = in_names + [f"out_{n}" for n in out_names] + ["adj_zn", "adj_cost"]
     adj_name = f"adj1_{fname}"
     adj = ca.Function(adj_name, adj_ins, adj_outs, adj_in_names, adj_out_names)
-    # the Hessian blocks (zs, cs) and the transposed Jacobian (adj_zn, adj_cost) are the only nonzero ones
-    active_of = {fname: active, adj_name: (0, 1, 7, 8)}
-    functions = (f, jacobian_function(fname, inputs, in_names, outputs, out_names),
-                 adj, jacobian_function(adj_name, adj_ins, adj_in_names, adj_outs, adj_out_names))
+    # derivatives with respect to zs and cs only; of the adjoint, the Hessian blocks (zs, cs) and the
+    # transposed Jacobian (adj_zn, adj_cost) are its only nonzero ones
+    functions = (f, jacobian_function(fname, inputs, in_names, outputs, out_names, (0, 1)),
+                 adj, jacobian_function(adj_name, adj_ins, adj_in_names, adj_outs, adj_out_names, (0, 1, 7, 8)))
     compiler = os.environ.get("CC", "gcc")
     if os.environ.get("SEMIACTIVE_NO_JIT") or shutil.which(compiler) is None:
         return f  # CasADi's own AD of the SX function: the same numbers, interpreted
