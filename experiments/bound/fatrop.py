@@ -29,9 +29,6 @@ each slower, and CasADi 3.8.2's interface setup is quadratic in the samples
 
 from __future__ import annotations
 
-import os
-import shutil
-import tempfile
 import time
 from typing import Any
 
@@ -75,13 +72,10 @@ def differentiable_sample(model: Any, m: int, h: float, c_max: float, *, name: s
     """
     import casadi as ca
 
-    sample = model.casadi_sample(m, h, c_max, output_weights=True)
-    n_z, n_c = model.n_z, model.n_corners
-    n_p = sample.size_in(2)[1]
-    zs, cs = ca.SX.sym("zs", n_z), ca.SX.sym("cs", n_c)
-    P, S, wy = ca.SX.sym("P", model.n_r, n_p), ca.SX.sym("S", n_z), ca.SX.sym("wy", model.H0.shape[0])
-    z_next, cost = sample(zs * S, cs * C_SCALE, P, wy)
-    zn = z_next / S
+    from experiments.bound.sample_functions import compiled_functions_library, scaled_sample
+
+    (zs, cs, P, S, wy), (zn, cost) = scaled_sample(model, m, h, c_max)
+    n_z = model.n_z
     inputs, in_names = [zs, cs, P, S, wy], ["zs", "cs", "P", "S", "wy"]
     outputs, out_names = [zn, cost], ["zn", "cost"]
     fname = f"{name}_fatrop_eval"
@@ -119,19 +113,10 @@ def differentiable_sample(model: Any, m: int, h: float, c_max: float, *, name: s
     # transposed Jacobian (adj_zn, adj_cost) are its only nonzero ones
     functions = (f, jacobian_function(fname, inputs, in_names, outputs, out_names, (0, 1)),
                  adj, jacobian_function(adj_name, adj_ins, adj_in_names, adj_outs, adj_out_names, (0, 1, 7, 8)))
-    compiler = os.environ.get("CC", "gcc")
-    if os.environ.get("SEMIACTIVE_NO_JIT") or shutil.which(compiler) is None:
+    library = compiled_functions_library(functions, f"{name}_fatrop", "the FATROP bound's sample functions")
+    if library is None:
         return f  # CasADi's own AD of the SX function: the same numbers, interpreted
-    from controllers.ride_ocp import compiled_library
-
-    with tempfile.TemporaryDirectory() as folder:
-        generator = ca.CodeGenerator(f"{name}_fatrop.c", {"with_header": False})
-        for function in functions:
-            generator.add(function)
-        generator.generate(folder + os.sep)
-        library = compiled_library(os.path.join(folder, f"{name}_fatrop.c"), f"{name}_fatrop", compiler,
-                                   what="the FATROP bound's sample functions")
-    return ca.external(fname, str(library))
+    return ca.external(fname, library)
 
 
 def sample_function(problem: BoundProblem) -> Any:

@@ -21,7 +21,6 @@ roads L-BFGS-B stops at worse local optima (`semiactive bench bound --levers`).
 
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -103,7 +102,7 @@ class ReducedObjective:
         adjoint = ca.Function("reduced_adjoint", [lam, z, cs, P, wy, extra], [gradient[:self.n_z], gradient[self.n_z:]])
         if compile is None:  # a vehicle's sample is costly interpreted even on a short road
             compile = problem.n_samples >= JIT_MIN_SAMPLES or self.n_c > 1
-        if compile and not os.environ.get("SEMIACTIVE_NO_JIT"):
+        if compile:  # (compiled_functions_library honours SEMIACTIVE_NO_JIT)
             step, adjoint = _compiled(step, adjoint)
         self._forward = step.mapaccum(self.N)
         self._backward = adjoint.mapaccum(self.N)
@@ -151,18 +150,16 @@ class ReducedObjective:
 
 
 def _compiled(*functions: Any) -> tuple[Any, ...]:
-    """The CasADi functions compiled into one cached shared library (``gcc -O1``), loaded back."""
-    import shutil
-
+    """The CasADi functions compiled into one cached shared library (``gcc -O1``), loaded back
+    (as given, interpreted, without a compiler or with ``SEMIACTIVE_NO_JIT=1``)."""
     import casadi as ca
 
-    from experiments.bound.sample_functions import _compiled_library
+    from experiments.bound.sample_functions import compiled_functions_library
 
-    compiler = os.environ.get("CC", "gcc")
-    if shutil.which(compiler) is None:
+    library = compiled_functions_library(functions, "reduced", "the bound's sample functions")
+    if library is None:
         return functions
-    library = _compiled_library(functions, "reduced", compiler)
-    return tuple(ca.external(f.name(), str(library)) for f in functions)
+    return tuple(ca.external(f.name(), library) for f in functions)
 
 
 def solve_reduced(problem: BoundProblem, start_c: np.ndarray, travel_limit: float, *, scale: str = "vdef",

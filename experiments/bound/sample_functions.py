@@ -80,18 +80,10 @@ def build_sample_functions(model: Any, m: int, h: float, c_max: float, *, compil
     """
     import casadi as ca
 
-    sample = model.casadi_sample(m, h, c_max, output_weights=True)
-    n_z, n_c = model.n_z, model.n_corners
-    n_p = sample.size_in(2)[1]
-    zs = ca.SX.sym("zs", n_z)
-    cs = ca.SX.sym("cs", n_c)
-    P = ca.SX.sym("P", model.n_r, n_p)
-    S = ca.SX.sym("S", n_z)
+    (zs, cs, P, S, wy), (zn, cost) = scaled_sample(model, m, h, c_max)
+    n_z, n_c, n_p = model.n_z, model.n_corners, P.size2()
     sigma = ca.SX.sym("sigma")
     lam = ca.SX.sym("lam", n_z)
-    wy = ca.SX.sym("wy", model.H0.shape[0])
-    z_next, cost = sample(zs * S, cs * C_SCALE, P, wy)
-    zn = z_next / S
     w = ca.vertcat(zs, cs)
     values = ca.vertcat(zn, cost)
     jacobian = ca.densify(ca.jacobian(values, w))
@@ -104,27 +96,50 @@ def build_sample_functions(model: Any, m: int, h: float, c_max: float, *, compil
     f_hess = ca.Function(f"{name}_hess", [zs, cs, P, S, wy, sigma, lam], [hessian],
                          ["zs", "cs", "P", "S", "wy", "sigma", "lam"], ["hess"])
     functions = (f_eval, f_grad, f_jac, f_hess)
-    compiler = os.environ.get("CC", "gcc")
-    if not compile or os.environ.get("SEMIACTIVE_NO_JIT") or shutil.which(compiler) is None:
+    library = compiled_functions_library(functions, name, "the bound's sample functions") if compile else None
+    if library is None:
         return SampleFunctions(*functions, n_z=n_z, n_c=n_c, n_p=n_p, compiled=False, library=None)
-    library = _compiled_library(functions, name, compiler)
     loaded = tuple(ca.external(f.name(), str(library)) for f in functions)
     return SampleFunctions(*loaded, n_z=n_z, n_c=n_c, n_p=n_p, compiled=True, library=str(library))
 
 
-def _compiled_library(functions: tuple[Any, ...], name: str, compiler: str) -> Any:
-    """Generate the C code of ``functions`` in one file, compile it once, return the cached library path."""
+def scaled_sample(model: Any, m: int, h: float, c_max: float) -> tuple[tuple[Any, ...], tuple[Any, Any]]:
+    """One controller sample of ``model`` in the NLP's scaled variables, as CasADi SX expressions.
+
+    Returns ``(zs, cs, P, S, wy), (zn, cost)``: the symbols (scaled state (n_z,), coefficients in
+    kN s/m (n_corners,), road coefficients (n_r, n_p), state scales (n_z,), output-row weights (n_y,))
+    and the scaled next state ``z_next / S`` and the sample's cost, of
+    :meth:`controllers.ride_ocp.RideModel.casadi_sample`.
+    """
+    import casadi as ca
+
+    sample = model.casadi_sample(m, h, c_max, output_weights=True)
+    zs, cs = ca.SX.sym("zs", model.n_z), ca.SX.sym("cs", model.n_corners)
+    P = ca.SX.sym("P", model.n_r, sample.size_in(2)[1])
+    S, wy = ca.SX.sym("S", model.n_z), ca.SX.sym("wy", model.H0.shape[0])
+    z_next, cost = sample(zs * S, cs * C_SCALE, P, wy)
+    return (zs, cs, P, S, wy), (z_next / S, cost)
+
+
+def compiled_functions_library(functions: tuple[Any, ...], name: str, what: str) -> str | None:
+    """Generate the C code of ``functions`` in one file, compile it once, return the cached library path.
+
+    None (use the functions interpreted) without a C compiler (``$CC``, default gcc) or with
+    ``SEMIACTIVE_NO_JIT=1``. ``what`` names the library in compile messages.
+    """
     import casadi as ca
 
     from controllers.ride_ocp import compiled_library
 
+    compiler = os.environ.get("CC", "gcc")
+    if os.environ.get("SEMIACTIVE_NO_JIT") or shutil.which(compiler) is None:
+        return None
     with tempfile.TemporaryDirectory() as folder:
         generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         for function in functions:
             generator.add(function)
         generator.generate(folder + os.sep)
-        return compiled_library(os.path.join(folder, f"{name}.c"), name, compiler,
-                                what="the bound's sample functions")
+        return str(compiled_library(os.path.join(folder, f"{name}.c"), name, compiler, what=what))
 
 
 @dataclass(frozen=True)
