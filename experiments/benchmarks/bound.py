@@ -135,8 +135,11 @@ SOLVER_LEVERS: tuple[tuple[float, str], ...] = (
 FATROP_LEVERS: tuple[tuple[float, dict], ...] = (
     (0.25, {}),
     (0.25, {"mu_init": 1e-1}),
+    (0.25, {"mu_init": 1e-2}),
     (0.25, {"mu_init": 1e-5}),
+    (0.25, {"tol": 1e-6, "mu_init": 1e-4}),
     (0.5, {}),
+    (0.5, {"mu_init": 1e-2}),
 )
 
 
