@@ -77,7 +77,7 @@ class PreviewMPC(Controller):
         IPOPT CPU time per solve [s], to emulate a real-time budget. Default None: no time
         limit, only ``max_iter``, so that a run repeats exactly on any machine and load.
         (Measured, ninth session: with 0.2 s on the 6-axle Figure 9 stand-in at load 2-3, 3 of
-        1001 solves stopped at the time limit and the ride index moved by about 1 %; such
+        1001 solves stopped at the time limit and the ride index moved by 1.2 %; such
         solves are counted in :attr:`time_limited`.)
     sample_time : float
         Controller period [s]; must equal the harness's.
