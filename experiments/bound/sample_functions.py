@@ -233,3 +233,67 @@ def mapped_nlp_functions(functions: SampleFunctions, N: int, P: Any, S: Any, wy:
     hess_lag = ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.MX(hess_sparsity, hess_nz)],
                            ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])
     return NlpFunctions(x=x, f=f, g=g, grad_f=grad_f, jac_g=jac_g, hess_lag=hess_lag)
+
+
+class NativeCall:
+    """A function of a compiled library called through ctypes on preallocated NumPy buffers.
+
+    CasADi's Python call of a small function costs about 0.2 ms of argument and result
+    conversion (DM <-> NumPy), more than the 20-200 µs the compiled 6-axle sample itself
+    takes; this calls the generated C entry point (CasADi's ``name(arg, res, iw, w, mem)``
+    ABI) directly. Inputs and outputs are dense, column-major.
+
+    Parameters
+    ----------
+    library : str
+        Path of the shared library (:attr:`SampleFunctions.library`).
+    function : casadi.Function
+        The loaded function (``ca.external``), for its name and dimensions; every input and
+        output must be dense.
+    """
+
+    def __init__(self, library: str, function: Any) -> None:
+        import ctypes
+
+        import numpy as np
+
+        for i in range(function.n_in()):
+            if not function.sparsity_in(i).is_dense():
+                raise ValueError(f"{function.name()}: input {i} is not dense")
+        for i in range(function.n_out()):
+            if not function.sparsity_out(i).is_dense():
+                raise ValueError(f"{function.name()}: output {i} is not dense")
+        self._lib = ctypes.CDLL(library)
+        name = function.name()
+        casadi_int = ctypes.c_longlong  # CasADi's generated code: casadi_int is long long
+        sizes = [casadi_int() for _ in range(4)]
+        work = getattr(self._lib, f"{name}_work")
+        work.argtypes = [ctypes.POINTER(casadi_int)] * 4
+        if work(*[ctypes.byref(s) for s in sizes]) != 0:
+            raise RuntimeError(f"{name}_work failed")
+        n_arg, n_res, n_iw, n_w = (int(s.value) for s in sizes)
+        self._iw = np.zeros(max(n_iw, 1), np.int64)
+        self._w = np.zeros(max(n_w, 1))
+        self.inputs = [np.zeros(function.sparsity_in(i).numel()) for i in range(function.n_in())]
+        self.outputs = [np.zeros(function.sparsity_out(i).numel()) for i in range(function.n_out())]
+        self._arg = (ctypes.c_void_p * max(n_arg, function.n_in()))()
+        self._res = (ctypes.c_void_p * max(n_res, function.n_out()))()
+        for i, a in enumerate(self.inputs):
+            self._arg[i] = a.ctypes.data
+        for i, a in enumerate(self.outputs):
+            self._res[i] = a.ctypes.data
+        self._function = getattr(self._lib, name)
+        self._function.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]
+        self._function.restype = ctypes.c_int
+        self._call_args = (ctypes.addressof(self._arg), ctypes.addressof(self._res), self._iw.ctypes.data,
+                           self._w.ctypes.data, 0)
+        self.name = name
+
+    def point_input(self, i: int, array: Any) -> None:
+        """Read input ``i`` from ``array`` (float64, contiguous, kept alive by the caller) instead of its buffer."""
+        self._arg[i] = array.ctypes.data
+
+    def __call__(self) -> None:
+        """Evaluate on the current input buffers into :attr:`outputs`."""
+        if self._function(*self._call_args) != 0:
+            raise RuntimeError(f"{self.name} failed")
