@@ -199,8 +199,9 @@ def test_bound_command_passes_max_iter_to_ipopt(tmp_path, capsys):
     path.write_text(_EXPERIMENT)
     main(["bound", str(path), "-o", str(tmp_path / "out"), "--no-active", "--max-iter", "2"])
     (bound,) = json.loads((tmp_path / "out" / "bound.json").read_text())["bounds"]
-    assert bound["ipopt"]["status"] == "Maximum_Iterations_Exceeded"
-    assert bound["ipopt"]["iterations"] <= 2 * (1 + MAX_RETRIES)  # each retry has the same limit
+    assert bound["semiactive_solver"]["status"] == "Maximum_Iterations_Exceeded"
+    assert bound["semiactive_solver"]["iterations"] <= 2 * (1 + MAX_RETRIES)  # each retry has the same limit
+    assert bound["semiactive_solver"]["method"] == "whole road"  # the quarter car: IPOPT
     capsys.readouterr()
     assert main(["bound", str(path), "-o", str(tmp_path / "out"), "--max-iter", "0"]) != 0
     assert "--max-iter must be >= 1" in capsys.readouterr().err

@@ -208,12 +208,13 @@ def test_report_says_when_the_solve_stopped_at_its_budget():
         passive=SimpleNamespace(metrics=dict(metrics, ride_index=1.0)), causal={"PDD": run},
         replay=SimpleNamespace(relative_difference=1e-5, metrics=dict(metrics, ride_index=0.3)), replay_ok=True,
         semiactive=SimpleNamespace(converged=False, status="Maximum_Iterations_Exceeded", iterations=120,
-                                   seconds=500.0))
+                                   seconds=500.0, method="whole road, box-DDP"))
     section = Section()
     add_report_section(SimpleNamespace(section=lambda title: section),
                        [ScenarioBound("six_axle", "road", result, {"PDD": run.metrics}, b"", frozenset({"PDD"}))])
     text = "\n".join(section.texts)
     assert "budget reached" in text and "not a local optimum" in text and "Maximum_Iterations_Exceeded" in text
+    assert "box-DDP stopped at its budget" in text and "box-DDP: 120 / 500 s" in text  # the solver is named
 
 
 def test_compiled_sample_functions_are_cached_and_equal_the_interpreted_ones(tmp_path, monkeypatch):

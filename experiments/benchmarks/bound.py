@@ -5,18 +5,20 @@ travel limited to the passive car's):
 
 * quarter car on the Figure 5 stand-in, target <= 60 s;
 * ``--full``: the 6-axle vehicle on the Figure 9 stand-in (12 corners x
-  5000 samples), target <= 10 min; its solve runs under
-  :data:`experiments.bound.semiactive.VEHICLE_IPOPT`'s iteration budget, and
-  the status line says whether IPOPT converged or stopped at the budget (then
-  the value is achievable, not a local optimum).
+  5000 samples), target <= 10 min, by box-DDP (:mod:`experiments.bound.ddp`;
+  ``--solver ipopt``: IPOPT under :data:`experiments.bound.semiactive.VEHICLE_IPOPT`'s
+  iteration budget); the status line says whether the solver converged or
+  stopped at its budget (then the value is achievable, not a local optimum).
 
 Timed: the warm-start simulations (PDD, SH-ADD, passive), building and
-compiling the NLP, IPOPT, and the replay through the harness; printed with
-IPOPT's iteration count. The peer is the best causal law (the warm start):
+compiling the sample functions, the solve, and the replay through the harness;
+printed with the solver's iteration count. The peer is the best causal law (the warm start):
 its metric is printed with the optimum's so the ratio says how much the
-solve buys. Both wall and process CPU time are printed; on a shared machine
-the wall time includes waiting for the CPU, so the targets are judged on CPU
-time, the compiler's included (the process runs on one core; MUMPS and IPOPT are sequential here).
+solve buys. Both wall and process CPU time are printed (the compiler's
+included). The targets are judged on wall time, as "on 2 cores" asks: IPOPT
+and MUMPS run sequentially here, box-DDP on two threads (its CPU time exceeds
+its wall time); on a shared machine the wall time includes waiting for the
+CPU, so run it on an idle one (the load average is printed).
 """
 
 from __future__ import annotations
@@ -36,22 +38,24 @@ def _cpu_seconds() -> float:
     return times.user + times.system + times.children_user + times.children_system
 
 
-def _case(label: str, problem: Any, target: float) -> bool:
+def _case(label: str, problem: Any, target: float, solver: str | None = None) -> bool:
     from experiments.bound.compute import compute_bound
 
     load_before = os.getloadavg()
     wall, cpu = time.perf_counter(), _cpu_seconds()
-    result = compute_bound(problem, active=False)
+    result = compute_bound(problem, active=False, solver=solver)
     wall, cpu = time.perf_counter() - wall, _cpu_seconds() - cpu
     load_after = os.getloadavg()
     s = result.semiactive
     best = min((run.metrics[problem.metric], name) for name, run in result.causal.items())
-    passed = cpu <= target
+    # "solved in <= target on 2 cores": converged (not stopped at a budget), wall time (box-DDP runs two
+    # threads, so its CPU time exceeds its wall time; on a loaded machine the wall time is inflated)
+    passed = wall <= target and s.converged
     print(f"{label}: {problem.n_samples} samples x {problem.plant.n_corners} corners, "
           f"{problem.model.n_z} states")
-    print(f"  IPOPT {s.status}: {s.iterations} iterations, solve {s.seconds:.1f} s wall "
+    print(f"  {s.method}: {s.status}, {s.iterations} iterations, solve {s.seconds:.1f} s wall "
           f"(from {s.warm_start})")
-    print(f"  total {wall:.1f} s wall, {cpu:.1f} s CPU (target {target:.0f} s CPU): {'PASS' if passed else 'FAIL'}; "
+    print(f"  total {wall:.1f} s wall, {cpu:.1f} s CPU (target: converged within {target:.0f} s wall on 2 cores): {'PASS' if passed else 'FAIL'}; "
           f"load average {load_before[0]:.1f} before, {load_after[0]:.1f} after (2 cores: above 2 the wall time "
           f"includes waiting for the CPU and the CPU time is inflated by sharing the caches)")
     print(f"  {problem.metric}: passive {result.passive.metrics[problem.metric]:.4g}, best causal "
@@ -68,17 +72,18 @@ def main(args: Any) -> bool:
     if getattr(args, "levers", False):
         return levers(args)
     damper = SemiActiveDamper.paper()
+    solver = getattr(args, "solver", None)
     ok = _case("quarter car, Figure 5 stand-in",
                BoundProblem(QuarterCar.paper(), damper, paper_figure5_road(), duration=5.0,
-                            name="quarter_car/paper_figure5"), TARGET_QUARTER_CAR_SECONDS)
+                            name="quarter_car/paper_figure5"), TARGET_QUARTER_CAR_SECONDS, solver)
     if getattr(args, "full", False):
         if getattr(args, "six_axle_road", "figure9") == "iso_c":
             ok = _case("6-axle vehicle, ISO 8608 C coherent road (reproduce's)", _iso_c_problem(),
-                       TARGET_SIX_AXLE_SECONDS) and ok
+                       TARGET_SIX_AXLE_SECONDS, solver) and ok
         else:
             ok = _case("6-axle vehicle, Figure 9 stand-in",
                        BoundProblem(MultiAxleVehicle.paper_six_axle(), damper, paper_figure9_road(), duration=5.0,
-                                    name="six_axle/paper_figure9"), TARGET_SIX_AXLE_SECONDS) and ok
+                                    name="six_axle/paper_figure9"), TARGET_SIX_AXLE_SECONDS, solver) and ok
     else:
         print("6-axle vehicle: skipped (pass --full; takes minutes)")
     return ok

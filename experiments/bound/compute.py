@@ -92,9 +92,12 @@ class BoundResult:
     def metric(self) -> str:
         return self.problem.metric
 
-    def fraction(self, value: float) -> float:
-        """Fraction of the achievable improvement: ``(passive - value) / (passive - optimum)``."""
+    def fraction(self, value: float) -> float | None:
+        """Fraction of the achievable improvement: ``(passive - value) / (passive - optimum)``; None when
+        the optimum found is no better than passive (a solver stopped at its start: no improvement to share)."""
         passive = self.passive.metrics[self.metric]
+        if not passive > self.optimum:
+            return None
         return (passive - value) / (passive - self.optimum)
 
     def beaten_by(self) -> list[str]:
@@ -115,8 +118,9 @@ class BoundResult:
             "replay_ok": self.replay_ok, "optimum_max_travel": self.replay.metrics["max_travel"],
             "active_bound": self.active_bound,
             "gap_semiactive_to_active": None if self.active_bound is None else self.optimum - self.active_bound,
-            "ipopt": {"status": s.status, "success": s.success, "iterations": s.iterations, "seconds": s.seconds,
-                      "warm_start": s.warm_start, "attempts": [list(a) for a in s.attempts]},
+            "semiactive_solver": {"method": s.method, "status": s.status, "success": s.success,
+                                  "iterations": s.iterations, "seconds": s.seconds, "warm_start": s.warm_start,
+                                  "attempts": [list(a) for a in s.attempts]},
             "active_solver": None if self.active is None else
             {"status": self.active.status, "seconds": self.active.seconds, "solver": self.active.solver},
             "retried_from": list(self.retried_from),
@@ -153,6 +157,7 @@ def _causal_run(problem: BoundProblem, label: str, controller: Any, travel_limit
 
 def compute_bound(problem: BoundProblem, causal: Mapping[str, Any] | None = None, *, active: bool = True,
                   engine: str = "casadi", ipopt_options: Mapping[str, Any] | None = None,
+                  solver: str | None = None, ddp_options: Mapping[str, Any] | None = None,
                   log: Any = None) -> BoundResult:
     """Bracket the achievable ride of ``problem`` (module docstring).
 
@@ -167,6 +172,10 @@ def compute_bound(problem: BoundProblem, causal: Mapping[str, Any] | None = None
     engine : str
         Harness engine for the causal laws.
     ipopt_options : Mapping, optional
+    solver : {"ipopt", "ddp"}, optional
+        Solver of the semi-active OCP (default: :func:`experiments.bound.semiactive.default_solver`).
+    ddp_options : Mapping, optional
+        Overrides of :data:`experiments.bound.ddp.DEFAULT_DDP`.
     log : callable, optional
         Receives progress lines.
 
@@ -196,8 +205,9 @@ def compute_bound(problem: BoundProblem, causal: Mapping[str, Any] | None = None
     # The passive car meets the default travel limit by construction; on the 6-axle roads the default-gain
     # warm-start laws either exceed the limit or score far worse than passive, so it is often the best start.
     warm[passive.label] = passive.damping
-    found = solve_semiactive(problem, warm, travel_limit, ipopt_options=dict(ipopt_options or {}))
-    say(f"  semi-active optimum: {problem.metric_of(found.rollout.mean_square):.6g} ({found.status}, "
+    options = dict(ipopt_options=dict(ipopt_options or {}), solver=solver, ddp_options=dict(ddp_options or {}))
+    found = solve_semiactive(problem, warm, travel_limit, **options)
+    say(f"  semi-active optimum: {problem.metric_of(found.rollout.mean_square):.6g} ({found.method}: {found.status}, "
         f"{found.iterations} iterations, {found.seconds:.1f} s, from {found.warm_start})")
     retried: list[str] = []
     for _ in range(MAX_RETRIES):
@@ -208,8 +218,7 @@ def compute_bound(problem: BoundProblem, causal: Mapping[str, Any] | None = None
             break
         label = better[0][1]
         say(f"  {label} beats the optimum ({better[0][0]:.6g} < {value:.6g}): retrying from its trajectory")
-        found = retry_from(problem, found, label, runs[label].damping, travel_limit,
-                           ipopt_options=dict(ipopt_options or {}))
+        found = retry_from(problem, found, label, runs[label].damping, travel_limit, **options)
         retried.append(label)
     predicted = problem.metric_of(found.rollout.mean_square)
     check = replay(problem, found.rollout.c, predicted)

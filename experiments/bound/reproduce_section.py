@@ -122,8 +122,9 @@ def add_report_section(report: Any, bounds: list[ScenarioBound]) -> None:
     section = report.section("What is achievable: the clairvoyant semi-active optimum")
     section.paragraph(
         "For each vehicle x road: the semi-active optimum (the damping coefficient of every corner at every "
-        "controller sample chosen with the whole road known, CasADi + IPOPT, multiple shooting with one exact "
-        "Taylor step per sample; a local optimum, hence an *achievable* value, replayed open loop through the "
+        "controller sample chosen with the whole road known, on one exact Taylor step per sample: the quarter "
+        "car by CasADi + IPOPT on the multiple-shooting NLP, a vehicle by box-constrained DDP (a Riccati "
+        "recursion over the samples, a box QP per sample); a local optimum, hence an *achievable* value, replayed open loop through the "
         "harness), and the active lower bound (an unconstrained force held per sample, a convex QP: no "
         "semi-active law can do better). Both minimize the bound's metric with the suspension travel limited to "
         "the passive car's maximum on that road: RMS body acceleration for the quarter car; for the 6-axle "
@@ -140,7 +141,7 @@ def add_report_section(report: Any, bounds: list[ScenarioBound]) -> None:
                      "-" if best is None else f"{best[0]} {best[1]:.4g}", f"{r.optimum:.4g}",
                      "-" if r.active_bound is None else f"{r.active_bound:.4g}",
                      f"{100 * r.replay.relative_difference:+.4f} %", f"{1e3 * r.travel_limit:.1f}",
-                     f"{r.semiactive.iterations} / {r.semiactive.seconds:.0f} s"
+                     f"{_solver_name(r.semiactive)}: {r.semiactive.iterations} / {r.semiactive.seconds:.0f} s"
                      + ("" if r.semiactive.converged else " (budget reached)"),
                      ", ".join(check["outside_limits"]) or "none"))
         text = (f"{b.vehicle} on {b.road}: active {'-' if r.active_bound is None else format(r.active_bound, '.4g')}"
@@ -148,13 +149,14 @@ def add_report_section(report: Any, bounds: list[ScenarioBound]) -> None:
                 f"{'-' if best is None else f'{best[0]} {best[1]:.4g}'} ({r.metric}); replay "
                 f"{100 * r.replay.relative_difference:+.3f} %")
         if not r.semiactive.converged:
-            text += (f"; IPOPT stopped at its budget ({r.semiactive.status}, {r.semiactive.iterations} iterations):"
-                     f" the optimum column is an achievable schedule, not a local optimum")
+            text += (f"; {_solver_name(r.semiactive)} stopped at its budget ({r.semiactive.status}, "
+                     f"{r.semiactive.iterations} iterations): the optimum column is an achievable schedule, not a "
+                     "local optimum")
         if check["violations"]:
             text += "; violated: " + "; ".join(check["violations"])
         verdicts.append(VerdictItem("holds" if check["holds"] and r.replay_ok else "does not hold", text))
     section.table(("vehicle", "road", "metric", "passive", "best causal (within limits)", "semi-active optimum",
-                   "active bound", "replay", "travel limit [mm]", "IPOPT iterations / time",
+                   "active bound", "replay", "travel limit [mm]", "solver: iterations / time",
                    "laws beyond the travel limit"), rows,
                   caption="The bracket on the bound's metric (RMS body acceleration [m/s²] or the ride index [-])")
     section.verdicts(verdicts)
@@ -197,3 +199,8 @@ def add_report_section(report: Any, bounds: list[ScenarioBound]) -> None:
         claims.append(text)
     closeness = section.section("How close each method is")
     closeness.bullets(claims)
+
+
+def _solver_name(found: Any) -> str:
+    """``"IPOPT"`` or ``"box-DDP"`` (:attr:`experiments.bound.semiactive.SemiActiveOptimum.method`)."""
+    return "box-DDP" if "box-DDP" in found.method else "IPOPT"

@@ -213,8 +213,32 @@ def solver_options(problem: BoundProblem, overrides: dict[str, Any] | None = Non
     return options
 
 
+#: Solvers of the semi-active OCP: IPOPT on the multiple-shooting NLP, or box-DDP (:mod:`experiments.bound.ddp`).
+SOLVERS = ("ipopt", "ddp")
+
+
+def default_solver(problem: BoundProblem) -> str:
+    """``"ddp"`` for a vehicle (several corners), ``"ipopt"`` for a single corner.
+
+    On the 6-axle vehicle IPOPT's iterations grow with the road (its steps are cut at the first
+    coefficient that reaches a bound; README) and the 5 s roads did not converge within 38 CPU-min,
+    where box-DDP clamps such coefficients and steps on (`semiactive bench bound`); on the quarter
+    car IPOPT converges in seconds.
+    """
+    return "ddp" if problem.plant.n_corners > 1 else "ipopt"
+
+
+def _checked_solver(solver: str | None, problem: BoundProblem) -> str:
+    if solver is None:
+        return default_solver(problem)
+    if solver not in SOLVERS:
+        raise ValueError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
+    return solver
+
+
 def solve_semiactive(problem: BoundProblem, warm_starts: dict[str, np.ndarray], travel_limit: float,
-                     *, ipopt_options: dict[str, Any] | None = None) -> SemiActiveOptimum:
+                     *, ipopt_options: dict[str, Any] | None = None, solver: str | None = None,
+                     ddp_options: dict[str, Any] | None = None) -> SemiActiveOptimum:
     """Solve the clairvoyant semi-active OCP from the best of ``warm_starts``.
 
     Parameters
@@ -228,6 +252,10 @@ def solve_semiactive(problem: BoundProblem, warm_starts: dict[str, np.ndarray], 
         ``|x_def|`` bound [m] (resolved: :func:`experiments.bound.problem.resolved_travel_limit`).
     ipopt_options : dict, optional
         Overrides of :data:`DEFAULT_IPOPT` (and, for a vehicle, of :data:`VEHICLE_IPOPT`).
+    solver : {"ipopt", "ddp"}, optional
+        Default: :func:`default_solver`.
+    ddp_options : dict, optional
+        Overrides of :data:`experiments.bound.ddp.DEFAULT_DDP`.
 
     Raises
     ------
@@ -239,6 +267,7 @@ def solve_semiactive(problem: BoundProblem, warm_starts: dict[str, np.ndarray], 
     """
     if not warm_starts:
         raise ValueError("warm_starts must contain at least one coefficient schedule")
+    solver = _checked_solver(solver, problem)
     s = stepper(problem)
     rollouts = {label: s.rollout(c) for label, c in warm_starts.items()}
 
@@ -251,7 +280,7 @@ def solve_semiactive(problem: BoundProblem, warm_starts: dict[str, np.ndarray], 
 
     order = sorted(rollouts, key=lambda label: (not feasible(rollouts[label]), rollouts[label].mean_square))
     label = order[0]
-    return _solve_from(problem, s, label, rollouts[label], travel_limit, ipopt_options)
+    return _solve_from(problem, s, label, rollouts[label], travel_limit, ipopt_options, solver, ddp_options)
 
 
 def _linear_rows(problem: BoundProblem, s: _Stepper, first: int, N: int, scale_z: np.ndarray,
@@ -402,7 +431,12 @@ def checked_optimum(problem: BoundProblem, solution: NlpSolution, label: str, tr
 
 
 def _solve_from(problem: BoundProblem, s: _Stepper, label: str, start: Rollout, travel_limit: float,
-                ipopt_options: dict[str, Any] | None) -> SemiActiveOptimum:
+                ipopt_options: dict[str, Any] | None, solver: str = "ipopt",
+                ddp_options: dict[str, Any] | None = None) -> SemiActiveOptimum:
+    if solver == "ddp":
+        from experiments.bound.ddp import solve_semiactive_ddp
+
+        return solve_semiactive_ddp(problem, start.c, travel_limit, label=label, ddp_overrides=ddp_options)
     J_ref = max(start.mean_square, 1e-30) * problem.duration  # the NLP sums the samples' costs
     solution = solve_nlp(problem, 0, start, travel_limit, solver_options(problem, ipopt_options),
                          scale_z=state_scales(start.z), J_ref=J_ref)
@@ -410,10 +444,13 @@ def _solve_from(problem: BoundProblem, s: _Stepper, label: str, start: Rollout, 
 
 
 def retry_from(problem: BoundProblem, found: SemiActiveOptimum, label: str, c: np.ndarray, travel_limit: float,
-               *, ipopt_options: dict[str, Any] | None = None) -> SemiActiveOptimum:
-    """Solve again from the schedule ``c`` of a law that beat ``found``; keep the better of the two."""
+               *, ipopt_options: dict[str, Any] | None = None, solver: str | None = None,
+               ddp_options: dict[str, Any] | None = None) -> SemiActiveOptimum:
+    """Solve again from the schedule ``c`` of a law that beat ``found`` (with the same ``solver``); keep the
+    better of the two."""
     s = stepper(problem)
-    again = _solve_from(problem, s, label, s.rollout(c), travel_limit, ipopt_options)
+    again = _solve_from(problem, s, label, s.rollout(c), travel_limit, ipopt_options,
+                        _checked_solver(solver, problem), ddp_options)
     attempts = found.attempts + again.attempts
     best = again if again.rollout.mean_square < found.rollout.mean_square else found
     return SemiActiveOptimum(rollout=best.rollout, ocp_mean_square=best.ocp_mean_square, status=best.status,

@@ -84,6 +84,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("--six-axle-road", choices=("figure9", "iso_c"), default="figure9",
                         help="bound --full: the 6-axle road, the Figure 9 stand-in (default) or reproduce's ISO 8608 "
                              "class C coherent road (experiments/configs/six_axle_iso_c_bound.yaml's)")
+    parser.add_argument("--solver", choices=("ipopt", "ddp"), default=None,
+                        help="bound: the semi-active OCP's solver (default: box-DDP on the 6-axle vehicle, IPOPT "
+                             "on the quarter car)")
     parser.add_argument("--random", action="store_true",
                         help="synth: run the seeded random-plant family (6 classes, 2-24 states) instead")
     parser.add_argument("--backoff", type=_backoff, default=None, metavar="DELTA",

@@ -1,7 +1,7 @@
 """``semiactive bound EXPERIMENT.yaml -o DIR``: the achievable ride for every vehicle x road of an experiment.
 
 For each vehicle (with its damper) and road of the experiment file, on its
-simulation grid: the clairvoyant semi-active optimum (CasADi + IPOPT), its
+simulation grid: the clairvoyant semi-active optimum (CasADi + IPOPT, or box-DDP on a vehicle), its
 replay through the harness, the active lower bound (cvxpy + Clarabel), and
 for every controller of the file (and with ``--mpc`` the preview MPC) the fraction of the achievable improvement
 ``(passive - controller) / (passive - optimum)`` on the bound's metric
@@ -47,8 +47,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("--tire-load-limit", type=_positive, default=None, metavar="RATIO",
                         help="|dynamic tyre force| / static load limit (default: none)")
     parser.add_argument("--no-active", action="store_true", help="skip the active lower bound")
-    parser.add_argument("--max-iter", type=int, default=None, help="IPOPT iteration limit (default 500; on a vehicle 120, "
-                        "experiments.bound.semiactive.VEHICLE_IPOPT)")
+    parser.add_argument("--solver", choices=("ipopt", "ddp"), default=None,
+                        help="solver of the semi-active OCP (default: box-DDP on a vehicle, IPOPT on a single "
+                             "corner; experiments.bound.semiactive.default_solver)")
+    parser.add_argument("--max-iter", type=int, default=None,
+                        help="iteration limit of that solver (IPOPT: default 500, on a vehicle 120, "
+                             "experiments.bound.semiactive.VEHICLE_IPOPT; box-DDP: 300, "
+                             "experiments.bound.ddp.DEFAULT_DDP)")
     parser.add_argument("--mpc", action="store_true",
                         help="also run the preview MPC (0.2 s of each road ahead, the bound's objective; NumPy "
                              "engine, minutes on a vehicle) as a further law")
@@ -70,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
     simulation = config.simulation
     if args.max_iter is not None and args.max_iter < 1:
         raise ValueError(f"--max-iter must be >= 1, got {args.max_iter}")
-    ipopt = {} if args.max_iter is None else {"max_iter": args.max_iter}
+    budget = {} if args.max_iter is None else {"max_iter": args.max_iter}
     problems = []
     for vehicle in built.vehicles:  # build and validate every problem before the first solve
         for road in built.roads:
@@ -88,7 +93,8 @@ def run(args: argparse.Namespace) -> int:
     for vehicle, road, problem, causal in problems:
         print(f"{vehicle} / {road}:", flush=True)
         result = compute_bound(problem, causal, active=not args.no_active, engine=simulation.engine,
-                               ipopt_options=ipopt, log=lambda line: print(line, flush=True))
+                               ipopt_options=budget, solver=args.solver, ddp_options=budget,
+                               log=lambda line: print(line, flush=True))
         summary = result.summary()
         summary.update(vehicle=vehicle, road=road)
         summaries.append(summary)
@@ -124,4 +130,6 @@ def _print_summary(s: dict) -> None:
           f"travel limit {1e3 * s['travel_limit']:.2f} mm")
     for label, run in s["causal"].items():
         flag = "" if run["within_limits"] else " (exceeds the travel limit)"
-        print(f"    {label:<16} {run['metric']:.5g}  {100 * run['fraction_of_achievable']:6.1f} % of achievable{flag}")
+        share = run["fraction_of_achievable"]
+        share = "   - (no improvement found)" if share is None else f"{100 * share:6.1f} % of achievable"
+        print(f"    {label:<16} {run['metric']:.5g}  {share}{flag}")
