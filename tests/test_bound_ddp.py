@@ -169,21 +169,13 @@ def test_bad_ddp_input_is_named():
 def test_bound_command_solver_option(tmp_path, capsys):
     """``semiactive bound --solver ddp --max-iter 2``: box-DDP solves the quarter car's OCP under that budget,
     and bound.json names the method; an unknown solver is refused by the parser."""
+    from test_bound import _EXPERIMENT
+
     from experiments.bound.compute import MAX_RETRIES
     from experiments.cli import main
 
     path = tmp_path / "experiment.yaml"
-    path.write_text("""
-name: bound_ddp_test
-vehicles:
-  - kind: quarter_car
-    damper: {c_min: 2000, c_max: 40000}
-roads:
-  - {kind: bump, height: 0.08, length: 1.0, position: 0.05, speed: 10, name: bump8}
-controllers:
-  - {name: pdd, label: PDD}
-simulation: {duration: 0.1, dt: 1.0e-4, controller_dt: 1.0e-3, engine: numpy}
-""")
+    path.write_text(_EXPERIMENT.replace("duration: 0.25", "duration: 0.1"))  # test_bound's experiment
     assert main(["bound", str(path), "-o", str(tmp_path / "out"), "--no-active", "--solver", "ddp",
                  "--max-iter", "2"]) == 0
     (bound,) = json.loads((tmp_path / "out" / "bound.json").read_text())["bounds"]

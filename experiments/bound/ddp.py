@@ -117,14 +117,11 @@ def box_qp(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray, m
             return x, np.ones(n, bool), factor
     x = np.zeros(n)
     value = 0.0
-    free, factor = np.ones(n, bool), None
     for _ in range(max_iter):
         grad = g + H @ x
-        free = ~(((x <= lower) & (grad > 0)) | ((x >= upper) & (grad < 0)))
-        if not free.any():
+        free, index, factor = _free_set(H, grad, x, lower, upper)
+        if index.size == 0:
             return x, free, None
-        index = np.flatnonzero(free)
-        factor = _cholesky(H[np.ix_(index, index)])
         if factor is None:
             return None
         step = np.zeros(n)
@@ -150,13 +147,19 @@ def box_qp(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray, m
         x, old, value = candidate, value, new
         if moved < 1e-13 or old - value < 1e-14 * (1.0 + abs(value)):
             break
-    grad = g + H @ x
-    free = ~(((x <= lower) & (grad > 0)) | ((x >= upper) & (grad < 0)))
-    if not free.any():
+    free, index, factor = _free_set(H, g + H @ x, x, lower, upper)
+    if index.size == 0:
         return x, free, None
-    index = np.flatnonzero(free)
-    factor = _cholesky(H[np.ix_(index, index)])
     return None if factor is None else (x, free, factor)
+
+
+def _free_set(H: np.ndarray, grad: np.ndarray, x: np.ndarray, lower: np.ndarray, upper: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """The coefficients not clamped at ``x`` (mask and indices; clamped: at a bound with the gradient
+    pushing out) and the Cholesky factor of ``H`` on them (None if not positive definite or none free)."""
+    free = ~(((x <= lower) & (grad > 0)) | ((x >= upper) & (grad < 0)))
+    index = np.flatnonzero(free)
+    return free, index, (_cholesky(H[np.ix_(index, index)]) if index.size else None)
 
 
 class _Stages:
