@@ -148,9 +148,18 @@ FATROP_LEVERS: tuple[tuple[float, dict], ...] = (
 )
 
 
+#: Box-DDP (:mod:`experiments.bound.ddp`) from the passive car on the same problems: (road seconds,
+#: overrides of :data:`experiments.bound.ddp.DEFAULT_DDP`).
+DDP_LEVERS: tuple[tuple[float, dict], ...] = (
+    (0.25, {}),
+    (0.5, {}),
+    (0.5, {"hessian": "value"}),
+)
+
+
 def levers(args: Any) -> bool:
     """The 6-axle IPOPT levers on the Figure 9 stand-in cut to 0.25 s and 0.5 s (:data:`LEVERS`), then the
-    other algorithms of :data:`SOLVER_LEVERS` on the same problems.
+    other algorithms of :data:`SOLVER_LEVERS`, :data:`FATROP_LEVERS` and :data:`DDP_LEVERS` on the same problems.
 
     Prints, per lever, IPOPT's status and iterations, the CPU time of the solve and the ride index
     reached (passive = 1), so that the choices of :data:`experiments.bound.semiactive.VEHICLE_IPOPT`
@@ -202,6 +211,9 @@ def levers(args: Any) -> bool:
     for duration, overrides in FATROP_LEVERS:
         problem, limit, runs = problems[duration]
         _fatrop_lever(problem, limit, runs["passive"].damping, overrides)
+    for duration, overrides in DDP_LEVERS:
+        problem, limit, runs = problems[duration]
+        _ddp_lever(problem, limit, runs["passive"].damping, overrides)
     print(f"load average after: {os.getloadavg()[0]:.1f}")
     return True
 
@@ -217,6 +229,18 @@ def _fatrop_lever(problem: Any, limit: float, passive_damping: Any, overrides: d
     cpu = _cpu_seconds() - cpu
     print(f"  {problem.duration:g} s, from passive, FATROP {overrides or 'default options'}: {found.status}, "
           f"{found.iterations} iterations, {cpu:.1f} s CPU, "
+          f"ride index {problem.metric_of(found.rollout.mean_square):.5f}")
+
+
+def _ddp_lever(problem: Any, limit: float, passive_damping: Any, overrides: dict) -> None:
+    """One entry of :data:`DDP_LEVERS`, printed like the IPOPT levers (CPU and wall: box-DDP runs two threads)."""
+    from experiments.bound.ddp import solve_semiactive_ddp
+
+    cpu, wall = _cpu_seconds(), time.perf_counter()
+    found = solve_semiactive_ddp(problem, passive_damping, limit, label="passive", ddp_overrides=overrides)
+    cpu, wall = _cpu_seconds() - cpu, time.perf_counter() - wall
+    print(f"  {problem.duration:g} s, from passive, box-DDP {overrides or 'default options'}: {found.status}, "
+          f"{found.iterations} iterations, {cpu:.1f} s CPU, {wall:.1f} s wall, "
           f"ride index {problem.metric_of(found.rollout.mean_square):.5f}")
 
 

@@ -79,8 +79,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                              "6-axle vehicle (each takes minutes)")
     parser.add_argument("--levers", action="store_true",
                         help="bound: instead, the 6-axle IPOPT levers (warm starts, barrier options, overlapping "
-                             "windows), the reduced-space L-BFGS-B route and FATROP on 0.25 s and 0.5 s roads "
-                             "(about 25 CPU-min)")
+                             "windows), the reduced-space L-BFGS-B route, FATROP and box-DDP on 0.25 s and 0.5 s "
+                             "roads (about 28 CPU-min)")
     parser.add_argument("--six-axle-road", choices=("figure9", "iso_c"), default="figure9",
                         help="bound --full: the 6-axle road, the Figure 9 stand-in (default) or reproduce's ISO 8608 "
                              "class C coherent road (experiments/configs/six_axle_iso_c_bound.yaml's)")
