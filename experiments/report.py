@@ -81,7 +81,7 @@ class Heading:
 
 @dataclass(frozen=True)
 class Paragraph:
-    """Text with inline ``code`` and **bold**."""
+    """Text with inline ``code``, **bold** and *italic*."""
 
     text: str
 
@@ -609,12 +609,15 @@ def render_markdown(document: ReportDocument) -> str:
 # ----------------------------------------------------------------------------- HTML
 _INLINE_CODE = re.compile(r"`([^`]+)`")
 _BOLD = re.compile(r"\*\*([^*]+)\*\*")
+#: Markdown's ``*italic*``: not inside a word (``a*b*c``) nor around spaces (``2 * 3 * 4``).
+_ITALIC = re.compile(r"(?<![\w*])\*(?=[^\s*])([^*\n]+?)(?<=[^\s*])\*(?![\w*])")
 
 
 def _inline_html(text: str) -> str:
     escaped = html.escape(str(text), quote=False)
     escaped = _INLINE_CODE.sub(r"<code>\1</code>", escaped)
-    return _BOLD.sub(r"<strong>\1</strong>", escaped)
+    escaped = _BOLD.sub(r"<strong>\1</strong>", escaped)
+    return _ITALIC.sub(r"<em>\1</em>", escaped)
 
 
 _STYLE = """

@@ -97,6 +97,18 @@ def test_verdicts_carry_a_symbol_and_a_colour_class():
         Cell("x", tone="green")
 
 
+def test_inline_markup_in_html_follows_markdown():
+    """``code``, **bold** and *italic* become HTML as Markdown renders them; a product such as
+    ``2 * 3 * 4`` or ``a*b*c`` stays text (the bound section's *achievable* showed its asterisks)."""
+    from experiments.report import _inline_html
+
+    assert _inline_html("an *achievable* value, **bold**, `x`") == \
+        "an <em>achievable</em> value, <strong>bold</strong>, <code>x</code>"
+    assert _inline_html("*Fraction of achievable* = (p - l)") == "<em>Fraction of achievable</em> = (p - l)"
+    for text in ("2 * 3 * 4", "a*b*c", "0.05 / (s + 0.6) * w"):
+        assert _inline_html(text) == text
+
+
 def test_html_is_one_self_contained_file_and_markdown_references_the_figures():
     files = _sample_report().files()
     assert set(files) == {"report.md", "report.html", "figures/line.png"}
