@@ -3,9 +3,9 @@
 # (ride index: heave, pitch and roll against passive), the active lower bound and each
 # law's share of the achievable improvement, travel limited to the passive car's maximum.
 # The laws are those of six_axle_iso_c_bound.yaml; add --mpc for the preview MPC (about
-# 2 CPU-min on this vehicle). Tens of CPU minutes (the 6-axle solve runs to
-# experiments.bound.semiactive.VEHICLE_IPOPT's iteration budget, the active bound's QP
-# takes minutes).
+# 2 CPU-min on this vehicle). About 20 minutes (the 6-axle solve, box-DDP, converges in
+# about 10 min on 2 cores; the active bound's QP takes minutes; --solver ipopt runs IPOPT
+# to experiments.bound.semiactive.VEHICLE_IPOPT's iteration budget instead).
 #   semiactive bound experiments/configs/six_axle_figure9_bound.yaml --mpc -o out/bound_six_axle_figure9
 name: six_axle_figure9_bound
 description: >-

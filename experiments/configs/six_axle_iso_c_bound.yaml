@@ -4,8 +4,8 @@
 # against passive), the active lower bound and each law's share of the achievable
 # improvement, travel limited to the passive car's maximum. The laws are those of
 # reproduce's best-causal comparison on this road (H-infinity shipped and tuned in both schemes,
-# the skyhook family, PDD, ADD, clipped LQ). Tens of CPU minutes (the 6-axle solve
-# runs to experiments.bound.semiactive.VEHICLE_IPOPT's iteration budget).
+# the skyhook family, PDD, ADD, clipped LQ). About 20 minutes (the 6-axle solve, box-DDP,
+# converges in about 10 min on 2 cores; --solver ipopt: IPOPT to its iteration budget).
 #   semiactive bound experiments/configs/six_axle_iso_c_bound.yaml -o out/bound_six_axle_iso_c
 name: six_axle_iso_c_bound
 description: >-
