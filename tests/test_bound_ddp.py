@@ -109,7 +109,7 @@ def test_ddp_agrees_with_ipopt_on_the_quarter_car(tire_load_limit):
     ipopt = solve_semiactive(problem, {"passive": start}, limit)
     ddp = solve_semiactive(problem, {"passive": start}, limit, solver="ddp")
     assert ipopt.success and ddp.success, (ipopt.status, ddp.status)
-    assert ddp.method == "whole road, box-DDP" and ddp.status == "Converged"
+    assert ddp.method == "whole road, box-DDP" and ddp.status == "Converged"  # the projected gradient met tol
     assert ddp.rollout.mean_square == pytest.approx(ipopt.rollout.mean_square,
                                                     rel=1e-4 if tire_load_limit is None else 1e-3)
     assert ddp.rollout.mean_square >= ipopt.rollout.mean_square * (1 - 1e-6)  # IPOPT's is the better here
@@ -162,6 +162,12 @@ def test_bad_ddp_input_is_named():
         box_ddp(problem, np.zeros((49, 1)), 0.05)
     with pytest.raises(ValueError, match="travel_limit"):
         box_ddp(problem, np.zeros((50, 1)), -1.0)
+    with pytest.raises(ValueError, match="hessian must be 'costate' or 'value'"):
+        ddp_options({"hessian": "bfgs"})
+    with pytest.raises(ValueError, match="max_iter must be an integer >= 1"):
+        box_ddp(problem, np.zeros((50, 1)), 0.05, max_iter=0)  # the function's own arguments, checked alike
+    with pytest.raises(ValueError, match="rho must be a finite number > 0"):
+        box_ddp(problem, np.zeros((50, 1)), 0.05, rho=float("inf"))
     with pytest.raises(ValueError, match="solver must be one of ipopt, ddp"):
         solve_semiactive(problem, {"passive": np.full((50, 1), PASSIVE_DAMPING)}, 0.05, solver="fatrop")
 

@@ -22,9 +22,10 @@ bound), and regularizing for it had cost most of the early versions' iterations.
 
 The compiled per-sample functions are called through ctypes
 (:class:`experiments.bound.sample_functions.NativeCall`): a CasADi call from
-Python costs about 0.2 ms of conversion, ten times the compiled 6-axle sample.
+Python costs about 0.2 ms of conversion, ten times the compiled 6-axle sample
+(timed by a script, tenth session: 240 µs against 3 µs per sample step).
 Its iterations grow little with the road where IPOPT's grow in proportion (6-axle,
-Figure 9 stand-in: about 140 on the 0.25 s and 0.5 s roads, 222 on the 5 s road, where
+Figure 9 stand-in, scripts: 129 and 138 on the 0.25 s and 0.5 s roads, 222 on the 5 s road, where
 IPOPT took 72, 138 and more than 557); on short roads and on the quarter car IPOPT
 takes fewer (`semiactive bench bound --full` and the README).
 
@@ -42,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from experiments.bound.limits import limit_rows, phr_penalty, phr_update
 from experiments.bound.problem import BoundProblem
 from experiments.bound.sample_functions import C_SCALE
 from experiments.bound.semiactive import Rollout, state_scales, stepper
@@ -65,7 +67,10 @@ class DdpSolution:
     max_limit_ratio : float
         Largest ``|travel| / travel_limit`` (and tyre-load ratio / its limit) over the samples.
     converged : bool
-        The last inner solve met its tolerance and the limits hold to ``limit_rtol``.
+        The projected gradient met ``tol`` and the limits hold to ``limit_rtol``.
+    status : str
+        ``"Converged"``, ``"Stalled"`` (the model predicts no decrease at round-off level but the
+        projected gradient is above ``tol``) or ``"Maximum_Iterations_Exceeded"``.
     seconds : float
         Wall time [s].
     history : tuple of (int, float, float, float)
@@ -78,6 +83,7 @@ class DdpSolution:
     projected_gradient: float
     max_limit_ratio: float
     converged: bool
+    status: str
     seconds: float
     history: tuple[tuple[int, float, float, float], ...]
 
@@ -167,9 +173,9 @@ class _Stages:
 
     Every quantity is in the NLP's scaled variables: states ``zs = z / S``, coefficients in
     kN s/m, cost divided by ``J_ref``. With a compiled library the functions are called through
-    :class:`experiments.bound.sample_functions.NativeCall` (one instance per worker thread; the
-    calls release the GIL, so the Jacobians and Hessians of the samples are split over
-    ``workers`` threads); without one, through CasADi.
+    :class:`experiments.bound.sample_functions.NativeCall` (one instance per thread; the calls
+    release the GIL, so the samples' Jacobians are split over ``workers`` threads and the costate
+    Hessians run on a thread of their own beside the backward pass); without one, through CasADi.
     """
 
     def __init__(self, problem: BoundProblem, travel_limit: float, S: np.ndarray, J_ref: float,
@@ -199,15 +205,8 @@ class _Stages:
                 call.inputs[4][:] = self.wy
             for call in (self._hess, self._hess_producer):
                 call.inputs[5][:] = 1.0 / self.J_ref
-        model = problem.model
-        # limit rows g_k = G zs_k + h_k, |g_k| <= 1, at the states after each sample (zs_1 .. zs_N)
-        rows = [(model.C_def / travel_limit, np.zeros((self.N, self.n_c)))]
-        if problem.tire_load_limit is not None:
-            denominator = model.static_loads * problem.tire_load_limit
-            rows.append((model.C_tire / denominator[:, None],
-                         s.sample_road[1:self.N + 1] @ model.D_tire.T / denominator[None, :]))
-        self.G = np.vstack([G for G, _ in rows]) * self.S[None, :]  # (n_rows, n_z)
-        self.h = np.hstack([h for _, h in rows])  # (N, n_rows)
+        G, self.h = limit_rows(problem, travel_limit, s.sample_road)  # at zs_1 .. zs_N
+        self.G = G * self.S[None, :]  # (n_rows, n_z), in the scaled states
         self.lower = float(problem.damper.c_min) / C_SCALE
         self.upper = float(problem.damper.c_max) / C_SCALE
 
@@ -324,16 +323,6 @@ class _Stages:
         return lambda k, lam: self._hessian(call, k, Zs[k], Cs[k], lam)
 
 
-def _penalty(g: np.ndarray, mu_upper: np.ndarray, mu_lower: np.ndarray, rho: float
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """PHR terms of the limit ratios ``g`` (N, n_rows): value per sample (N,), d/dg and d2/dg2 (N, n_rows)."""
-    upper = np.maximum(0.0, mu_upper + rho * (g - 1.0))
-    lower = np.maximum(0.0, mu_lower + rho * (-g - 1.0))
-    value = ((upper ** 2 - mu_upper ** 2) + (lower ** 2 - mu_lower ** 2)).sum(axis=1) / (2.0 * rho)
-    curvature = rho * ((upper > 0) | (lower > 0))
-    return value, upper - lower, curvature
-
-
 #: Default options of :func:`box_ddp` (overridable through ``ddp_options``).
 DEFAULT_DDP: dict[str, Any] = {"max_iter": 300, "tol": 1e-8, "outer": 10, "rho": 10.0, "limit_rtol": 1e-5,
                                "workers": 2, "hessian": "costate"}
@@ -354,6 +343,8 @@ def ddp_options(overrides: dict[str, Any] | None = None) -> dict[str, Any]:
         value = options[name]
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not (np.isfinite(value) and value > 0):
             raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    if options["hessian"] not in ("costate", "value"):
+        raise ValueError(f"hessian must be 'costate' or 'value', got {options['hessian']!r}")
     return options
 
 
@@ -362,7 +353,7 @@ def solve_semiactive_ddp(problem: BoundProblem, start_c: np.ndarray, travel_limi
     """The semi-active optimum by box-DDP from ``start_c``, re-simulated and checked like IPOPT's.
 
     Returns an :class:`experiments.bound.semiactive.SemiActiveOptimum` (``method`` "whole road,
-    box-DDP"; ``status`` "Converged" or "Maximum_Iterations_Exceeded", as IPOPT names a budget).
+    box-DDP"; ``status`` that of :class:`DdpSolution`, a budget named as IPOPT names it).
 
     Raises
     ------
@@ -372,10 +363,9 @@ def solve_semiactive_ddp(problem: BoundProblem, start_c: np.ndarray, travel_limi
     from experiments.bound.semiactive import NlpSolution, checked_optimum
 
     found = box_ddp(problem, start_c, travel_limit, **ddp_options(ddp_overrides))
-    status = "Converged" if found.converged else "Maximum_Iterations_Exceeded"
     empty = np.zeros(0)
     solution = NlpSolution(c=found.rollout.c, x=empty, lam_x=empty, lam_g=empty,
-                           objective=found.rollout.mean_square * problem.duration, status=status,
+                           objective=found.rollout.mean_square * problem.duration, status=found.status,
                            success=found.converged, iterations=found.iterations, seconds=found.seconds)
     return checked_optimum(problem, solution, label, travel_limit, method="whole road, box-DDP")
 
@@ -430,8 +420,8 @@ def box_ddp(problem: BoundProblem, start_c: np.ndarray, travel_limit: float, *,
     expected = (problem.n_samples, problem.plant.n_corners)
     if np.shape(start_c) != expected:
         raise ValueError(f"start_c must have shape {expected} (samples, corners) [N s/m], got {np.shape(start_c)}")
-    if hessian not in ("costate", "value"):
-        raise ValueError(f"hessian must be 'costate' or 'value', got {hessian!r}")
+    ddp_options(dict(max_iter=max_iter, tol=tol, outer=outer, rho=rho, limit_rtol=limit_rtol, workers=workers,
+                     hessian=hessian))  # the same checks as the options' (named errors)
     begin = time.perf_counter()
     s = stepper(problem)
     start = s.rollout(np.clip(np.asarray(start_c, float), problem.damper.c_min, problem.damper.c_max))
@@ -446,7 +436,7 @@ def box_ddp(problem: BoundProblem, start_c: np.ndarray, travel_limit: float, *,
         return float(np.abs(Zs[1:] @ GT + st.h).max()) - 1.0
 
     def total(Zs: np.ndarray, costs: np.ndarray) -> float:
-        value, _, _ = _penalty(Zs[1:] @ GT + st.h, mu_upper, mu_lower, rho)
+        value, _, _ = phr_penalty(Zs[1:] @ GT + st.h, mu_upper, mu_lower, rho)
         return float(costs.sum() + value.sum())
 
     kff = np.zeros((N, n_c))
@@ -456,12 +446,12 @@ def box_ddp(problem: BoundProblem, start_c: np.ndarray, travel_limit: float, *,
     best = (costs.sum(), Cs.copy()) if violation_of(Zs) <= limit_rtol else (np.inf, Cs.copy())
     reg, reg_min, reg_factor = 0.0, 1e-8, 1.6
     history = []
-    iterations, update, converged, projected = 0, 1, False, np.inf
+    iterations, update, converged, stalled, projected = 0, 1, False, False, np.inf
     inner_tol = 1e3 * tol
     violation_before = violation_of(Zs)
     while iterations < max_iter:
         jac = st.jacobians(Zs, Cs)
-        _, dphi, d2phi = _penalty(Zs[1:] @ GT + st.h, mu_upper, mu_lower, rho)
+        _, dphi, d2phi = phr_penalty(Zs[1:] @ GT + st.h, mu_upper, mu_lower, rho)
         dphi_z = dphi @ st.G  # (N, n_z): d penalty / d zs_{k+1}
         projected, Lam = _projected_gradient(jac, dphi_z, Cs, st.lower, st.upper)
         violation = violation_of(Zs)
@@ -470,9 +460,7 @@ def box_ddp(problem: BoundProblem, start_c: np.ndarray, travel_limit: float, *,
                 converged = True
                 break
             if violation > limit_rtol and update < outer:
-                g = Zs[1:] @ GT + st.h
-                mu_upper = np.maximum(0.0, mu_upper + rho * (g - 1.0))
-                mu_lower = np.maximum(0.0, mu_lower + rho * (-g - 1.0))
+                mu_upper, mu_lower = phr_update(Zs[1:] @ GT + st.h, mu_upper, mu_lower, rho)
                 if violation > 0.25 * violation_before:
                     rho *= 10.0
                 violation_before = violation
@@ -509,8 +497,8 @@ def box_ddp(problem: BoundProblem, start_c: np.ndarray, travel_limit: float, *,
             if costs.sum() < best[0] and violation_of(Zs) <= limit_rtol:
                 best = (costs.sum(), Cs.copy())
         else:
-            if -(dV1 + dV2) < 1e-15 * max(1.0, abs(J)):  # no decrease left to take: stationary to round-off
-                converged = violation_of(Zs) <= limit_rtol
+            if -(dV1 + dV2) < 1e-15 * max(1.0, abs(J)):  # no decrease left to take, yet pg > tol: stalled
+                stalled = True
                 break
             reg = max(reg_min, reg * reg_factor * 4)
     if not converged and np.isfinite(best[0]):
@@ -519,6 +507,7 @@ def box_ddp(problem: BoundProblem, start_c: np.ndarray, travel_limit: float, *,
     Zs_final = final.z / S[None, :]
     return DdpSolution(rollout=final, iterations=iterations, outer=update, projected_gradient=projected,
                        max_limit_ratio=violation_of(Zs_final) + 1.0, converged=converged,
+                       status="Converged" if converged else "Stalled" if stalled else "Maximum_Iterations_Exceeded",
                        seconds=time.perf_counter() - begin, history=tuple(history))
 
 

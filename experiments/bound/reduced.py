@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from experiments.bound.limits import limit_rows, phr_penalty, phr_update
 from experiments.bound.problem import BoundProblem
 from experiments.bound.sample_functions import C_SCALE
 from experiments.bound.semiactive import JIT_MIN_SAMPLES, Rollout, stepper
@@ -110,14 +111,7 @@ class ReducedObjective:
         blocks = [s.P[:, k * self.n_p:(k + 1) * self.n_p] for k in range(self.N)]
         self.P_reversed = np.hstack(blocks[::-1])
         self.wy = np.asarray(s.wy, float)
-        # limit rows g_k = G z_k + h_k, |g_k| <= 1, at the states after each sample (z_1 .. z_N)
-        rows = [(problem.model.C_def / travel_limit, np.zeros((self.N, self.n_c)))]
-        if problem.tire_load_limit is not None:
-            denominator = problem.model.static_loads * problem.tire_load_limit
-            rows.append((problem.model.C_tire / denominator[:, None],
-                         s.sample_road[1:self.N + 1] @ problem.model.D_tire.T / denominator[None, :]))
-        self.G = np.vstack([G for G, _ in rows])  # (n_rows, n_z)
-        self.h = np.hstack([h for _, h in rows])  # (N, n_rows)
+        self.G, self.h = limit_rows(problem, travel_limit, s.sample_road)  # at z_1 .. z_N
         self.J_ref = 1.0
 
     def simulate(self, c_scaled: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -225,10 +219,8 @@ def solve_reduced(problem: BoundProblem, start_c: np.ndarray, travel_limit: floa
     message, result = "", None
     def penalty_with(mu_upper: np.ndarray, mu_lower: np.ndarray, rho: float) -> Any:
         def penalty(g: np.ndarray) -> tuple[float, np.ndarray]:
-            upper = np.maximum(0.0, mu_upper + rho * (g - 1.0))
-            lower = np.maximum(0.0, mu_lower + rho * (-g - 1.0))
-            value = ((upper ** 2 - mu_upper ** 2).sum() + (lower ** 2 - mu_lower ** 2).sum()) / (2.0 * rho)
-            return value, upper - lower
+            value, derivative, _ = phr_penalty(g, mu_upper, mu_lower, rho)
+            return float(value.sum()), derivative
         return penalty
 
     for update in range(1, outer + 1):
@@ -246,8 +238,7 @@ def solve_reduced(problem: BoundProblem, start_c: np.ndarray, travel_limit: floa
         _, _, ratios = objective.value_and_gradient(x)
         if np.abs(ratios).max() <= 1.0 + limit_rtol:
             break
-        mu_upper = np.maximum(0.0, mu_upper + rho * (ratios - 1.0))
-        mu_lower = np.maximum(0.0, mu_lower + rho * (-ratios - 1.0))
+        mu_upper, mu_lower = phr_update(ratios, mu_upper, mu_lower, rho)
         rho *= 10.0
     # first-order measure: the projected gradient of the last augmented Lagrangian (kN s/m variables)
     _, gradient, ratios = objective.value_and_gradient(x, penalty)

@@ -239,8 +239,8 @@ class NativeCall:
     """A function of a compiled library called through ctypes on preallocated NumPy buffers.
 
     CasADi's Python call of a small function costs about 0.2 ms of argument and result
-    conversion (DM <-> NumPy), more than the 20-200 µs the compiled 6-axle sample itself
-    takes; this calls the generated C entry point (CasADi's ``name(arg, res, iw, w, mem)``
+    conversion (DM <-> NumPy), more than the 3-170 µs the compiled 6-axle sample functions
+    themselves take (eval, jac, hess; timed by a script, tenth session); this calls the generated C entry point (CasADi's ``name(arg, res, iw, w, mem)``
     ABI) directly. Inputs and outputs are dense, column-major.
 
     Parameters
