@@ -31,7 +31,8 @@ from .checks import (
     unstable_poles,
     warn_unstable_controller,
 )
-from .lmi import Conditioning, PoleRegion, apply_scaling, compute_scaling, solve_lmi
+from .lmi import RECONSTRUCTIONS, Conditioning, PoleRegion, apply_scaling, compute_scaling, solve_lmi
+from .min_norm import MIN_NORM_BACKOFF
 from .riccati import riccati_synthesis
 
 __all__ = ["HinfResult", "hinfsyn", "STATUSES"]
@@ -91,6 +92,11 @@ class HinfResult:
     options : mapping
         The options used (read-only; ``pole_region`` normalized to a
         `synthesis.lmi.PoleRegion` or None).
+    reconstruction : {"central", "min_norm"}
+        How K came from the LMI solution (see `hinfsyn`'s ``reconstruction``).
+    reconstruction_note : str
+        Why ``"min_norm"`` was asked for and the central controller returned; empty
+        otherwise.
     """
 
     K: control.StateSpace
@@ -109,6 +115,8 @@ class HinfResult:
     solves: tuple
     conditioning: Conditioning | None
     options: types.MappingProxyType
+    reconstruction: str = "central"
+    reconstruction_note: str = ""
 
     @property
     def unstable_controller_poles(self) -> int:
@@ -129,8 +137,11 @@ class HinfResult:
             f"fastest pole {self.certificate.fastest_pole:.4g} rad/s",
             f"  time: {self.wall_time:.3g} s total, {self.solve_time:.3g} s in the solver, "
             f"{self.compile_time:.3g} s building",
-            f"  controller: {self.unstable_controller_poles} unstable pole(s)",
+            f"  controller: {self.unstable_controller_poles} unstable pole(s)"
+            + ("" if self.reconstruction == "central" else f", {self.reconstruction} reconstruction"),
         ]
+        if self.reconstruction_note:
+            lines.append(f"  reconstruction: {self.reconstruction_note}")
         if self.conditioning is not None:
             c = self.conditioning
             lines.append(
@@ -158,10 +169,10 @@ def _named(P, K, nmeas, ncon):
 
 
 @single_blas_thread
-def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_region=None,
+def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=None, pole_region=None,
             time_limit=None, solver_options=None, tol=1e-3, formulation="auto",
             cap_factor=1.0, scale=True, rank_tol=1e-8, min_gamma="auto", feedthrough="auto",
-            stable_controller=False):
+            stable_controller=False, reconstruction="central"):
     """H-infinity synthesis of a full-order controller, with a certificate.
 
     Parameters
@@ -180,11 +191,14 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
         Target level; the LMI is solved as a feasibility problem at this
         level (maximizing the coupling margin). `InfeasibleError` if not
         achievable, with the achievable minimum in the message.
-    backoff : float
-        Relative back-off ``delta`` (not with a target ``gamma``): after minimizing gamma, re-solve at
-        ``(1 + delta) gamma_opt`` maximizing the coupling margin ``mu`` in
-        ``[[Y, I], [I, X]] >= mu I`` under a cap on ``||X||, ||Y||``, which
-        makes K far better conditioned. 0 returns the gamma-optimal solution.
+    backoff : float, optional
+        Relative back-off ``delta`` (not with a target ``gamma``): K is certified at
+        ``(1 + delta) gamma_opt``. After minimizing gamma, re-solve at ``(1 + delta)
+        gamma_opt`` (``(1 + delta/2) gamma_opt`` with ``reconstruction="min_norm"``)
+        maximizing the coupling margin ``mu`` in ``[[Y, I], [I, X]] >= mu I`` under a
+        cap on ``||X||, ||Y||``, which makes K far better conditioned. 0 returns the
+        gamma-optimal solution. Default: 0.01 with "central",
+        `synthesis.min_norm.MIN_NORM_BACKOFF` (0.2 %) with "min_norm".
     pole_region : dict or PoleRegion, optional
         Closed-loop pole constraints (keys ``max_magnitude`` [rad/s],
         ``min_damping`` [-], ``min_decay`` [1/s]), imposed by D-stability
@@ -223,6 +237,21 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
         tells them apart (a direct-scheme design measuring v_s wants "free").
         With "auto", a strictly proper K that comes out unstable is re-solved
         once with Dk free at the same level (`synthesis.lmi.solve_lmi`).
+    reconstruction : {"central", "min_norm"}
+        How K comes from the LMI solution (`synthesis.lmi.solve_lmi`). "central"
+        (default): the inverse of the change of variables at ``(1 + backoff)
+        gamma_opt``; one controller pole runs off as about ``1 / backoff``, so its
+        back-off cannot be small. "min_norm" (`synthesis.min_norm`): the pair (X, Y)
+        at ``(1 + backoff/2) gamma_opt``, then the controller of least
+        ``||[[Ak, Bk], [Ck, Dk]]||_F`` meeting ``(1 + backoff) gamma_opt`` with that
+        pair's closed-loop Lyapunov matrix (Dk free whatever ``feedthrough`` says),
+        realization diagonally balanced: on the random-plant family at 0.2 % it is
+        within 0.2 % of the best verified norm with a smaller K than "central" at 1 %,
+        but on the quarter-car weights its fastest pole is faster (README, "Synthesis
+        accuracy"), which is why it is not the default. It falls back to the central
+        controller of the same pair with the reason in `HinfResult.reconstruction_note`
+        (a target gamma, a pole region, backoff 0, or a failed or worse
+        smallest-controller solve).
     stable_controller : bool
         Require a stable K (for a loop around a saturating or switched
         actuator): further re-solves with the other feedthrough and at raised
@@ -261,13 +290,18 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
     if method not in ("lmi", "riccati"):
         raise ValueError(f"method must be 'lmi' or 'riccati', got {method!r}")
     tol = _number(tol, "tol")
+    if reconstruction not in RECONSTRUCTIONS:
+        raise ValueError(f"reconstruction must be one of {RECONSTRUCTIONS}, got {reconstruction!r}")
+    if gamma is not None and backoff is not None:
+        raise ValueError(f"backoff={backoff!r} does not apply with a target gamma (the "
+                         f"controller is designed at gamma={gamma!r} directly)")
+    backoff_given = backoff
+    if backoff is None:
+        backoff = MIN_NORM_BACKOFF if reconstruction == "min_norm" and gamma is None else 0.01
     backoff = _number(backoff, "backoff")
     rank_tol = _number(rank_tol, "rank_tol", positive=True)
     if not isinstance(scale, bool):
         raise ValueError(f"scale must be True or False, got {scale!r}")
-    if gamma is not None and backoff != 0.01:
-        raise ValueError(f"backoff={backoff!r} does not apply with a target gamma (the "
-                         f"controller is designed at gamma={gamma!r} directly)")
     options = dict(method=method, gamma=gamma, backoff=backoff,
                    pole_region=PoleRegion.from_option(pole_region),
                    time_limit=time_limit,
@@ -275,17 +309,18 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
                    types.MappingProxyType(dict(solver_options)),
                    tol=tol, formulation=formulation, cap_factor=cap_factor, scale=scale,
                    rank_tol=rank_tol, min_gamma=min_gamma, feedthrough=feedthrough,
-                   stable_controller=stable_controller)
+                   stable_controller=stable_controller, reconstruction=reconstruction)
     data = partition_plant(P, nmeas, ncon)
     if method == "riccati":
-        given = dict(gamma=gamma, backoff=backoff, pole_region=pole_region,
+        given = dict(gamma=gamma, backoff=backoff_given, pole_region=pole_region,
                      time_limit=time_limit, solver_options=solver_options,
                      formulation=formulation, cap_factor=cap_factor, scale=scale,
                      min_gamma=min_gamma, feedthrough=feedthrough,
-                     stable_controller=stable_controller)
-        lmi_only = dict(gamma=None, backoff=0.01, pole_region=None, time_limit=None,
+                     stable_controller=stable_controller, reconstruction=reconstruction)
+        lmi_only = dict(gamma=None, backoff=None, pole_region=None, time_limit=None,
                         solver_options=None, formulation="auto", cap_factor=1.0, scale=True,
-                        min_gamma="auto", feedthrough="auto", stable_controller=False)
+                        min_gamma="auto", feedthrough="auto", stable_controller=False,
+                        reconstruction="central")
         for name, default in lmi_only.items():
             if given[name] != default:
                 raise ValueError(f"option {name}={given[name]!r} does not apply to "
@@ -308,7 +343,7 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
                            formulation=formulation, scale=scale,
                            solver_options=solver_options, time_limit=time_limit,
                            min_gamma=min_gamma, feedthrough=feedthrough,
-                           stable_controller=stable_controller)
+                           stable_controller=stable_controller, reconstruction=reconstruction)
         # status of the solve K was reconstructed from (solve_lmi warned if inaccurate)
         inaccurate = design.solution.stats.status != "optimal"
         K = design.K
@@ -350,4 +385,6 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=0.01, pole_regi
         solver=solver, solve_time=solve_time, compile_time=compile_time,
         wall_time=time.perf_counter() - t0, iterations=iterations, solves=tuple(solves),
         conditioning=cond, options=types.MappingProxyType(options),
+        reconstruction=getattr(design, "reconstruction", "central"),
+        reconstruction_note=getattr(design, "reconstruction_note", ""),
     )

@@ -348,6 +348,11 @@ class LmiDesign:
     stabilization : tuple of str
         The re-solves made because a controller came out unstable (see
         `solve_lmi`), one line each; empty if none were needed.
+    reconstruction : {"central", "min_norm"}
+        How K was obtained from ``solution`` (see `solve_lmi`).
+    reconstruction_note : str
+        Why ``"min_norm"`` was asked for and the central controller returned;
+        empty otherwise.
     """
 
     K: control.StateSpace
@@ -362,6 +367,8 @@ class LmiDesign:
     gamma_opt_method: str | None = None
     feedthrough: str = "free"
     stabilization: tuple = ()
+    reconstruction: str = "central"
+    reconstruction_note: str = ""
 
 
 # --------------------------------------------------------------------------
@@ -970,12 +977,18 @@ def _loop_meets_level(d: PlantPartition, sol: LmiSolution, level: float) -> bool
     """Quick check (AB13DD on the real Schur form) that the controller
     reconstructed from ``sol`` gives a stable closed loop with norm <=
     level (1 + 1e-4); the independent certificate comes later."""
-    import scipy.linalg as sla
-
     try:
-        K = control.ss(*reconstruct_controller(d, sol))
+        matrices = reconstruct_controller(d, sol)
     except NumericalError:
         return False
+    return _controller_meets_level(d, matrices, level)
+
+
+def _controller_meets_level(d: PlantPartition, matrices, level: float) -> bool:
+    """`_loop_meets_level` for given controller matrices ``(Ak, Bk, Ck, Dk)`` (D22 ignored)."""
+    import scipy.linalg as sla
+
+    K = control.ss(*matrices)
     P = control.ss(d.A, np.hstack([d.B1, d.B2]), np.vstack([d.C1, d.C2]),
                    np.block([[d.D11, d.D12], [d.D21, np.zeros((d.ny, d.nu))]]))
     CL = P.lft(K, d.nu, d.ny)
@@ -1166,12 +1179,14 @@ def loop_transform_d22(Ak, Bk, Ck, Dk, D22):
     return Ak2, Bk2, Einv_Ck, Einv_Dk
 
 
-def finish_controller(d0: PlantPartition, ds: PlantPartition, sc: Scaling, sol: LmiSolution):
+def finish_controller(d0: PlantPartition, ds: PlantPartition, sc: Scaling, sol: LmiSolution,
+                      matrices=None):
     """The controller of an LMI solution in the plant's units, and its conditioning.
 
     Reconstructs K for the scaled plant with D22 = 0 (``d0``, the coordinates ``sol``
-    is in), applies the D22 loop transformation of the scaled plant ``ds`` and undoes
-    the u / y scaling ``K = diag(su) K_s diag(sy)``.
+    is in; ``matrices``: its ``(Ak, Bk, Ck, Dk)`` found otherwise, e.g. by
+    `synthesis.min_norm.min_norm_controller`), applies the D22 loop transformation of
+    the scaled plant ``ds`` and undoes the u / y scaling ``K = diag(su) K_s diag(sy)``.
 
     Returns
     -------
@@ -1183,7 +1198,7 @@ def finish_controller(d0: PlantPartition, ds: PlantPartition, sc: Scaling, sol: 
     NumericalError
         Non-finite controller matrices, singular ``I - XY`` or an ill-posed D22 loop.
     """
-    Ak, Bk, Ck, Dk = reconstruct_controller(d0, sol)
+    Ak, Bk, Ck, Dk = reconstruct_controller(d0, sol) if matrices is None else matrices
     if np.any(ds.D22 != 0):
         Ak, Bk, Ck, Dk = loop_transform_d22(Ak, Bk, Ck, Dk, ds.D22)
     Bk = Bk * sc.y[None, :]
@@ -1246,7 +1261,8 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
                formulation: str = "auto", scale: bool = True,
                solver_options: Mapping | None = None,
                time_limit: float | None = None, min_gamma: str = "auto",
-               stable_controller: bool = False, route: LmiRoute | None = None) -> LmiDesign:
+               stable_controller: bool = False, route: LmiRoute | None = None,
+               reconstruction: str = "central") -> LmiDesign:
     """LMI synthesis and reconstruction of a full-order controller (no certificate).
 
     Parameters
@@ -1307,11 +1323,27 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
     route : LmiRoute, optional
         How the LMIs are formed (`solve_lmi` sets it); None: `LmiRoute`'s defaults.
 
+    reconstruction : {"central", "min_norm"}
+        How K comes from the margin solve's (X, Y). ``"central"``: the inverse of
+        the change of variables at the margin solve's level ``(1 + backoff)
+        gamma_opt``. ``"min_norm"`` (`synthesis.min_norm`): the margin solve at
+        ``(1 + backoff/2) gamma_opt`` (its ladder continued to at least
+        ``1.01^8 gamma_opt``), then the controller of least ``||[[Ak, Bk], [Ck,
+        Dk]]||_F`` that meets ``(1 + backoff) gamma_opt`` with the closed-loop
+        Lyapunov matrix of that pair (raised rungs: the same ratio of the two levels).
+        It falls back to the central controller of the same pair, with the reason in
+        `LmiDesign.reconstruction_note`, where the smallest-controller solve fails,
+        its loop misses the level, it has more unstable poles than the central one,
+        or it does not apply (a target gamma, a pole region, backoff 0, gamma_opt
+        ~ 0).
+
     Returns
     -------
     LmiDesign
     """
     route = _DEFAULT_ROUTE if route is None else route
+    if reconstruction not in RECONSTRUCTIONS:
+        raise ValueError(f"reconstruction must be one of {RECONSTRUCTIONS}, got {reconstruction!r}")
     if isinstance(P, PlantPartition):
         data = P
     else:
@@ -1380,8 +1412,12 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
     balancing = None
     riccati = None
     final_cap = None        # cap of the margin solve K comes from (None: no margin solve)
+    min_norm_note = _min_norm_applies(reconstruction, gamma, backoff, region)
+    # the margin solve's back-off: half of it with "min_norm" (the controller takes the rest)
+    margin_backoff = backoff * MIN_NORM_MARGIN_SHARE if min_norm_note is None else backoff
+    tiny = False
     if gamma is None and min_gamma != "lmi":
-        riccati = _riccati_margin(d0, backoff, cap_factor, region, formulation_option,
+        riccati = _riccati_margin(d0, margin_backoff, cap_factor, region, formulation_option,
                                   margin_solve, forced=min_gamma == "riccati")
     if riccati is not None:
         gamma_opt, level, sol, ric_stats, final_cap = riccati
@@ -1456,13 +1492,14 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
             # by an earlier rung changes its controller.
             def make_ladder():
                 floor = _LEVEL_FLOOR * _open_loop_size(d0)
-                tiny = (1.0 + backoff) * gamma_opt < floor
+                tiny = (1.0 + margin_backoff) * gamma_opt < floor
                 cap = cap_factor * max(np.linalg.norm(opt.X, 2), np.linalg.norm(opt.Y, 2), 1.0)
                 if tiny:
                     return tiny, [(floor, cap_factor * 1e3), (floor, cap_factor * 1e6), (floor, cap),
                                   (10 * floor, cap_factor * 1e3), (100 * floor, cap_factor * 1e3),
                                   (floor, cap_factor * 1e9)]
-                return tiny, [((1.0 + backoff) ** (2 ** k) * gamma_opt, cap) for k in range(4)]
+                rungs = 4 if min_norm_note is not None else _ladder_rungs(margin_backoff)
+                return tiny, [((1.0 + margin_backoff) ** (2 ** k) * gamma_opt, cap) for k in range(rungs)]
 
             tiny, ladder = make_ladder()
             tried = []
@@ -1550,6 +1587,22 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
             d0, ds, sc, K, cond, sol, level, gamma_opt, backoff, final_cap, dk_zero,
             margin_solve, solves, tried, ladder=stable_controller and gamma is None,
             retry_zero=free_first, route=route)
+    if min_norm_note is None and tiny:
+        min_norm_note = "gamma_opt ~ 0: the level is floored, no room between the two levels"
+    used = "central"
+    if min_norm_note is None:
+        # the controller's level: the margin level raised by the same ratio as on the first rung
+        k_level = level * (1.0 + backoff) / (1.0 + margin_backoff)
+        # Dk free even after a Dk = 0 margin solve: near gamma_opt the degenerate directions of
+        # X - Y^-1 act as a static gain, which a strictly proper K can only mimic by a fast pole
+        # (measured, 4-state regular plant of the random family at 0.2 %: ||K|| 3.7e3, fastest pole
+        # 952x the plant's with Dk = 0; 47.7 and 2.0x with Dk free)
+        found, stats, min_norm_note = _min_norm_step(d0, ds, sc, sol, k_level, False, settings,
+                                                     unstable_poles(K))
+        solves += stats
+        if found is not None:
+            K, cond = found
+            level, used, dk_zero = k_level, "min_norm", False
     if stable_controller and unstable_poles(K):
         p = np.linalg.eigvals(K.A)
         raise UnstableControllerError(
@@ -1564,8 +1617,81 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
                      solves=tuple(solves), conditioning=cond, scaling=sc,
                      formulation=formulation, balancing=balancing,
                      feedthrough="zero" if dk_zero else "free", stabilization=tuple(tried),
+                     reconstruction=used, reconstruction_note=min_norm_note or "",
                      gamma_opt_method="riccati" if riccati is not None else
                      ("lmi" if gamma_opt is not None else None))
+
+
+#: With ``reconstruction="min_norm"``: the margin solve's back-off as a share of ``backoff``.
+MIN_NORM_MARGIN_SHARE = 0.5
+
+#: Ways K comes from (X, Y) (see `solve_lmi`'s ``reconstruction``).
+RECONSTRUCTIONS = ("central", "min_norm")
+
+
+def _ladder_rungs(margin_backoff: float) -> int:
+    """Rungs ``k = 0..`` of the "min_norm" back-off ladder ``(1 + b)^(2^k)``: 4 (k = 0..3) as
+    for "central", more while the top rung stays below ``1.01^8`` (the reach of the 1 %
+    ladder: the 0.1 % margin back-off of "min_norm" would otherwise stop at 1.008)."""
+    rungs = 4
+    while margin_backoff > 0 and (1.0 + margin_backoff) ** (2 ** (rungs - 1)) < 1.01 ** 8 and rungs < 12:
+        rungs += 1
+    return rungs
+
+
+def _min_norm_applies(reconstruction: str, gamma, backoff: float, region) -> str | None:
+    """None if ``reconstruction="min_norm"`` applies, else why not ("" for "central")."""
+    if reconstruction == "central":
+        return ""
+    if gamma is not None:
+        return "a target gamma: the controller is designed at the target directly"
+    if not backoff > 0:
+        return "backoff=0 takes the controller of the minimum-gamma solve"
+    if region is not None:
+        return "a pole region is imposed by the margin solve only"
+    return None
+
+
+def _min_norm_step(d0: PlantPartition, ds: PlantPartition, sc: Scaling, sol: LmiSolution,
+                   level: float, dk_zero: bool, settings: dict, central_unstable: int):
+    """``(found, stats, note)``: the smallest controller at ``level`` for the pair of ``sol``
+    (`synthesis.min_norm`) as ``found = (K, cond)``, or ``found = None`` and the reason; ``stats``
+    lists the solves. A controller with more unstable poles than the central one (which
+    `solve_lmi` may already have re-solved for) is tried again with ``Ak + Ak' <= 0``."""
+    from .min_norm import balance_realization, min_norm_controller
+
+    def attempt(stable: bool):
+        try:
+            matrices, stats = min_norm_controller(d0, sol.X, sol.Y, level, dk_zero=dk_zero,
+                                                  stable=stable, settings=settings)
+        except SolverTimeLimitError:
+            raise
+        except (InfeasibleError, NumericalError) as exc:
+            return None, None, f"the smallest-controller solve failed ({exc})"
+        if not _controller_meets_level(d0, matrices, level):
+            return None, stats, f"the smallest controller's loop is unstable or above gamma={level:.6g}"
+        try:
+            K, _ = finish_controller(d0, ds, sc, sol, matrices)
+            # the realization in plant units, diagonally balanced (see balance_realization)
+            K, cond = finish_controller(d0, ds.replace(D22=np.zeros_like(ds.D22)), Scaling(
+                np.ones(d0.n), np.ones(d0.nu), np.ones(d0.ny)), sol, balance_realization(
+                *(np.asarray(M, dtype=float) for M in (K.A, K.B, K.C, K.D))))
+        except NumericalError as exc:
+            return None, stats, str(exc)
+        if unstable_poles(K) > central_unstable:
+            return None, stats, (f"the smallest controller has {unstable_poles(K)} unstable "
+                                 f"poles, the central one {central_unstable}")
+        return (K, cond), stats, None
+
+    found, stats, why = attempt(stable=False)
+    all_stats = [stats] if stats is not None else []
+    if found is None and why.startswith("the smallest controller has"):
+        # measured, 8-state unstable plant of the random family: 4 unstable poles
+        found, stats, why_stable = attempt(stable=True)
+        all_stats += [stats] if stats is not None else []
+        if found is None:
+            why = f"{why}; with Ak + Ak' <= 0: {why_stable}"
+    return found, all_stats, None if found is not None else f"{why}; central controller kept"
 
 
 def _stabilize(d0: PlantPartition, ds: PlantPartition, sc: Scaling, K, cond, sol, level,

@@ -34,7 +34,11 @@ for the record, by ``c2d(..., "zoh")``).
 lightly damped, badly scaled, unstable; 2-24 states) and prints per class the
 certified %, the achieved / best-verified ratio and the time ratio to slycot;
 ``--backoff DELTA`` solves it at that `synthesis.hinfsyn` back-off instead of the
-default (one run measures one back-off).
+default (one run measures one back-off), ``--reconstruction`` with that way of
+reconstructing K (`synthesis.hinfsyn`'s ``reconstruction``). Its targets: every
+returned controller certified, and per class the achieved / best-verified ratio
+<= 1.002 at the median and <= 1.005 at worst with ``gamma_opt`` never more than
+0.1 % above a verified norm (issue 10's accuracy goal).
 """
 
 from __future__ import annotations
@@ -331,11 +335,20 @@ def _mixed_section(print_fn) -> bool:
     return ok
 
 
-def _family_section(print_fn, backoff: float | None = None) -> bool:
-    from experiments.benchmarks.synth_family import bench_family, format_family
+#: Accuracy goal of the random-plant family (issue 10): per class, achieved / best verified
+#: at the median and at worst, and gamma_opt / best verified at most.
+FAMILY_MEDIAN_RATIO, FAMILY_WORST_RATIO, FAMILY_GAMMA_OPT_RATIO = 1.002, 1.005, 1.001
+
+
+def _family_section(print_fn, backoff: float | None = None, reconstruction: str | None = None) -> bool:
+    from experiments.benchmarks.synth_family import bench_family, family_accuracy, format_family
 
     options = {} if backoff is None else {"backoff": backoff}
-    what = "synthesis.hinfsyn defaults" if backoff is None else f"synthesis.hinfsyn, backoff={backoff:g}"
+    if reconstruction is not None:
+        options["reconstruction"] = reconstruction
+    what = ("synthesis.hinfsyn defaults" if not options else
+            "synthesis.hinfsyn, " + ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
+                                              for k, v in options.items()))
     print_fn(f"seeded random-plant family ({what} vs control.hinfsyn / slycot SB10AD; "
              "best = best verified closed-loop norm; ||K|| = norm of [Ak Bk; Ck Dk], median):")
     start = time.perf_counter()
@@ -347,6 +360,14 @@ def _family_section(print_fn, backoff: float | None = None) -> bool:
     ok = all(r.lmi_certified for r in returned)
     print_fn(f"  returned controllers certified: {sum(r.lmi_certified for r in returned)}/{len(returned)} "
              f"-> {_verdict(ok)}; plants solved: {len(returned)}/{len(rows)}")
+    worst_median, worst_worst, worst_gap = family_accuracy(rows)
+    accurate = not rows or (worst_median <= FAMILY_MEDIAN_RATIO and worst_worst <= FAMILY_WORST_RATIO
+                            and worst_gap <= FAMILY_GAMMA_OPT_RATIO)
+    print_fn(f"  accuracy goal: achieved / best verified <= {FAMILY_MEDIAN_RATIO:g} at the median and "
+             f"<= {FAMILY_WORST_RATIO:g} at worst in every class, gamma_opt / best <= "
+             f"{FAMILY_GAMMA_OPT_RATIO:g}: largest class median {worst_median:.4f}, worst {worst_worst:.4f}, "
+             f"gamma_opt / best {worst_gap:.5f} -> {_verdict(accurate)}")
+    ok = ok and accurate
     print_fn(f"  ({elapsed:.0f} s in all; LMI {sum(r.lmi_time for r in rows):.0f} s, slycot "
              f"{sum(r.slycot_time for r in rows):.0f} s)")
     return ok
@@ -406,10 +427,12 @@ def _discrete_section(print_fn) -> bool:
 
 
 def run(repeats: int = 3, full: bool = False, print_fn: Callable[[str], None] = print,
-        random: bool = False, discrete: bool = False, backoff: float | None = None) -> bool:
+        random: bool = False, discrete: bool = False, backoff: float | None = None,
+        reconstruction: str | None = None) -> bool:
     """Run the benchmark, print the report, return True if every target passes
-    (``random``: the random-plant family only, solved at ``backoff`` if given, else at
-    `synthesis.hinfsyn`'s default; ``discrete``: the discrete-vs-Tustin comparison only)."""
+    (``random``: the random-plant family only, solved at ``backoff`` and with
+    ``reconstruction`` if given, else at `synthesis.hinfsyn`'s defaults; ``discrete``: the
+    discrete-vs-Tustin comparison only)."""
     if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 0:
         raise ValueError(f"repeats must be a whole number >= 0, got {repeats!r}")
     if backoff is not None:
@@ -418,6 +441,13 @@ def run(repeats: int = 3, full: bool = False, print_fn: Callable[[str], None] = 
         from plants.validation import require_nonnegative
 
         backoff = require_nonnegative("backoff", backoff)
+    if reconstruction is not None:
+        from synthesis.lmi import RECONSTRUCTIONS
+
+        if not random:
+            raise ValueError("reconstruction applies only to the random-plant family (random=True)")
+        if reconstruction not in RECONSTRUCTIONS:
+            raise ValueError(f"reconstruction must be one of {RECONSTRUCTIONS}, got {reconstruction!r}")
     print_fn("semiactive bench synth: H-infinity synthesis, this toolkit (cvxpy + Clarabel LMI, certified) "
              "vs slycot SB10AD (python-control control.hinfsyn); every method with one BLAS thread")
     # One BLAS thread for everyone: on a loaded 2-core machine OpenBLAS's spinning threads made
@@ -425,7 +455,7 @@ def run(repeats: int = 3, full: bool = False, print_fn: Callable[[str], None] = 
     with threadpool_limits(limits=1, user_api="blas"), warnings.catch_warnings():
         warnings.simplefilter("ignore", SynthesisWarning)
         if random or discrete:
-            passed = _family_section(print_fn, backoff) if random else True
+            passed = _family_section(print_fn, backoff, reconstruction) if random else True
             if discrete:
                 passed &= _discrete_section(print_fn)
             print_fn(f"overall: {_verdict(passed)}")
@@ -442,4 +472,4 @@ def main(args) -> bool:
     """Entry point of ``semiactive bench synth`` (``args.repeats`` warm repeats, ``args.full``)."""
     return run(repeats=args.repeats, full=bool(getattr(args, "full", False)),
                random=bool(getattr(args, "random", False)), discrete=bool(getattr(args, "discrete", False)),
-               backoff=getattr(args, "backoff", None))
+               backoff=getattr(args, "backoff", None), reconstruction=getattr(args, "reconstruction", None))

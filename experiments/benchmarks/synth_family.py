@@ -28,6 +28,7 @@ from plants.validation import require_nonnegative
 from synthesis import SynthesisError, hinfsyn
 from synthesis.certificate import hinf_norm_hamiltonian
 from synthesis.checks import partition_plant, regularity
+from synthesis.min_norm import balance_realization
 
 __all__ = ["CLASSES", "FamilyRow", "random_plant", "family", "bench_family", "format_family"]
 
@@ -134,6 +135,15 @@ class FamilyRow:
         Largest ``|eig(Ak)|`` of the LMI controller over the plant's largest ``|eig(A)|``:
         the pole that runs off as the back-off shrinks (about ``1 / backoff``) and
         makes ``||K||`` grow.
+    lmi_k_norm_balanced, slycot_k_norm_balanced : float
+        ``||[Ak Bk; Ck Dk]||`` after a diagonal balancing of the state coordinates
+        (`synthesis.min_norm.balance_realization`): the same measure for every
+        realization (the raw one depends on the coordinates each method leaves K in).
+    lmi_reconstruction : str
+        How the LMI controller came from its solution ("central" or "min_norm"; the
+        central one also when "min_norm" was asked for and fell back).
+    lmi_note : str
+        Why "min_norm" fell back (`synthesis.HinfResult.reconstruction_note`).
     slycot_gamma, slycot_norm : float
         Reported gamma and verified norm of its own closed loop (nan if not verified).
     slycot_time : float
@@ -159,6 +169,10 @@ class FamilyRow:
     slycot_k_norm: float
     best: float
     error: str
+    lmi_k_norm_balanced: float = math.nan
+    slycot_k_norm_balanced: float = math.nan
+    lmi_reconstruction: str = ""
+    lmi_note: str = ""
 
 
 def bench_family(sizes=DEFAULT_SIZES, seed: int = 0, classes=CLASSES, **hinfsyn_options) -> list[FamilyRow]:
@@ -178,9 +192,10 @@ def bench_family(sizes=DEFAULT_SIZES, seed: int = 0, classes=CLASSES, **hinfsyn_
             plant_pole = float(np.abs(np.linalg.eigvals(np.asarray(P.A, dtype=float))).max())
             lmi = (res.gamma_opt, res.certified_norm, res.certificate.certified,
                    res.conditioning.controller_matrix_norm,
-                   res.conditioning.controller_fastest_pole / plant_pole if plant_pole > 0 else math.nan)
+                   res.conditioning.controller_fastest_pole / plant_pole if plant_pole > 0 else math.nan,
+                   balanced_norm(res.K), res.reconstruction, res.reconstruction_note)
         except (SynthesisError, ValueError) as exc:
-            lmi = (math.nan, math.nan, False, math.nan, math.nan)
+            lmi = (math.nan, math.nan, False, math.nan, math.nan, math.nan, "", "")
             errors.append(f"lmi: {type(exc).__name__}: {str(exc)[:160]}")
         lmi_time = time.perf_counter() - start
         start = time.perf_counter()
@@ -192,18 +207,42 @@ def bench_family(sizes=DEFAULT_SIZES, seed: int = 0, classes=CLASSES, **hinfsyn_
             s_time = time.perf_counter() - start
             s_norm = verified_norm(P, K, ny, nu)
             s_k = float(np.linalg.norm(np.block([[K.A, K.B], [K.C, K.D]]), 2))
+            s_kb = balanced_norm(K)
             s_gamma = float(gam)
             if math.isnan(s_norm):
                 errors.append("slycot: its closed loop is unstable or its norm not verifiable")
         except Exception as exc:  # slycot failures are data here
             s_time = time.perf_counter() - start
-            s_gamma = s_norm = s_k = math.nan
+            s_gamma = s_norm = s_k = s_kb = math.nan
             errors.append(f"slycot: {str(exc)[:100]}")
         verified = [v for v in (lmi[1] if lmi[2] else math.nan, s_norm) if math.isfinite(v)]
         rows.append(FamilyRow(kind, n, nu, ny, lmi[0], lmi[1], lmi[2], lmi_time, lmi[3], lmi[4], s_gamma,
                               s_norm, s_time, s_k, min(verified) if verified else math.nan,
-                              "; ".join(errors)))
+                              "; ".join(errors), lmi[5], s_kb, lmi[6], lmi[7]))
     return rows
+
+
+def balanced_norm(K) -> float:
+    """``||[Ak Bk; Ck Dk]||`` of K in diagonally balanced state coordinates
+    (`synthesis.min_norm.balance_realization`); nan if K has non-finite entries."""
+    mats = [np.asarray(M, dtype=float) for M in (K.A, K.B, K.C, K.D)]
+    if not all(np.all(np.isfinite(M)) for M in mats):
+        return math.nan
+    A, B, C, D = balance_realization(*mats)
+    return float(np.linalg.norm(np.block([[A, B], [C, D]]), 2))
+
+
+def family_accuracy(rows: list[FamilyRow]) -> tuple[float, float, float]:
+    """``(largest class median, largest worst, largest gamma_opt / best)`` of the achieved /
+    best-verified ratios over the classes in ``rows`` (nan-free; inf if a class certified none)."""
+    medians, worsts, gaps = [], [], []
+    for kind in dict.fromkeys(r.kind for r in rows):
+        rs = [r for r in rows if r.kind == kind]
+        ratio = [r.lmi_norm / r.best for r in rs if r.lmi_certified]
+        medians.append(_median(ratio) if ratio else math.inf)
+        worsts.append(_worst(ratio) if ratio else math.inf)
+        gaps += [r.lmi_gamma_opt / r.best for r in rs if math.isfinite(r.best) and math.isfinite(r.lmi_gamma_opt)]
+    return max(medians, default=math.inf), max(worsts, default=math.inf), max(gaps, default=0.0)
 
 
 def _median(values):
@@ -218,10 +257,12 @@ def _worst(values):
 
 def format_family(rows: list[FamilyRow]) -> str:
     """Per-class table: certified %, achieved / best verified (median, worst), gamma_opt /
-    best verified (worst), ||K|| (median, LMI vs slycot), K's fastest pole over the plant's
-    (median), time ratio to slycot (median)."""
+    best verified (worst), ||K|| (median, LMI vs slycot, as returned and balanced), K's
+    fastest pole over the plant's (median), time ratio to slycot (median), and how many LMI
+    controllers came from the smallest-controller solve ("min_norm")."""
     head = (f"{'class':<15}{'plants':>7}{'LMI cert':>9}{'slycot ok':>10}{'ach/best med':>13}"
-            f"{'worst':>8}{'g_opt/best max':>15}{'||K|| LMI':>11}{'slycot':>9}{'K pole/P':>9}{'t/slycot':>9}")
+            f"{'worst':>8}{'g_opt/best max':>15}{'||K|| LMI':>11}{'slycot':>9}{'bal LMI':>9}{'slycot':>9}"
+            f"{'K pole/P':>9}{'t/slycot':>9}{'min_norm':>9}")
     lines = [head]
     for kind in dict.fromkeys(r.kind for r in rows):
         rs = [r for r in rows if r.kind == kind]
@@ -233,8 +274,13 @@ def format_family(rows: list[FamilyRow]) -> str:
         lines.append(f"{kind:<15}{len(rs):>7}{100 * cert / len(rs):>8.0f}%{ok:>10}{_median(ratio):>13.4f}"
                      f"{_worst(ratio):>8.4f}{_worst(gap):>15.5f}{_median([r.lmi_k_norm for r in rs]):>11.3g}"
                      f"{_median([r.slycot_k_norm for r in rs]):>9.3g}"
-                     f"{_median([r.lmi_pole_ratio for r in rs]):>9.3g}{_median(tr):>9.2f}")
+                     f"{_median([r.lmi_k_norm_balanced for r in rs]):>9.3g}"
+                     f"{_median([r.slycot_k_norm_balanced for r in rs]):>9.3g}"
+                     f"{_median([r.lmi_pole_ratio for r in rs]):>9.3g}{_median(tr):>9.2f}"
+                     f"{sum(r.lmi_reconstruction == 'min_norm' for r in rs):>6}/{len(rs)}")
     for r in rows:
         if r.error and (not r.lmi_certified or "lmi" in r.error):
             lines.append(f"  {r.kind} n={r.n}: {r.error}")
+        if r.lmi_note:
+            lines.append(f"  {r.kind} n={r.n}: central controller: {r.lmi_note[:200]}")
     return "\n".join(lines)

@@ -92,6 +92,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("--backoff", type=_backoff, default=None, metavar="DELTA",
                         help="synth --random: the hinfsyn back-off to measure the family at (relative, "
                              "e.g. 0.005 for 0.5 %%; default: hinfsyn's default)")
+    parser.add_argument("--reconstruction", choices=("central", "min_norm"), default=None,
+                        help="synth --random: how K comes from the LMI solution (default: hinfsyn's; see "
+                             "synthesis.hinfsyn's reconstruction)")
     parser.add_argument("--discrete", action="store_true",
                         help="synth: compare the discrete-time design (dhinfsyn) with Tustin of the continuous K "
                              "in the semi-active loop at 1 kHz and 200 Hz instead")
@@ -107,6 +110,8 @@ def run(args: argparse.Namespace) -> int:
         where = f"bench {args.target}" + (" without --random" if args.target == "synth" else "")
         raise CommandError(f"--backoff applies only to `bench synth --random` (the random-plant family), "
                            f"not to `{where}`")
+    if getattr(args, "reconstruction", None) is not None and not (args.target == "synth" and args.random):
+        raise CommandError(f"--reconstruction applies only to `bench synth --random`, not to `bench {args.target}`")
     module = importlib.import_module(target.module)
     passed = getattr(module, target.function)(args)
     return 0 if passed else 1
