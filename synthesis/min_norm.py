@@ -5,8 +5,9 @@ singular, and the central controller of the change of variables (module
 `synthesis.lmi`) divides by its small singular values: one controller pole runs
 off as about ``1 / backoff`` (`semiactive bench synth --random`, ``K pole/P``),
 so a 1 % back-off was the price of a usable K. But the optimal controller of
-such a problem has a lower order (Gahinet & Apkarian 1994, Thm 5.1): the
-directions where ``X - Y^-1`` degenerates need no controller dynamics at all.
+such a problem has a lower order (Gahinet & Apkarian 1994: a controller of order
+k exists iff ``rank(X - Y^-1) <= k``): the directions where ``X - Y^-1``
+degenerates need no controller dynamics at all.
 The central formula is only one of the controllers that share the closed-loop
 Lyapunov matrix; fixing that matrix and choosing the controller by an LMI finds
 one that leaves those directions alone.
@@ -18,7 +19,7 @@ With ``X - Y^-1 = N N'`` (``N`` its symmetric square root, full order),
 is the closed-loop Lyapunov matrix of every controller the pair admits, and the
 bounded-real lemma of the closed loop at a fixed level is an LMI in the
 controller matrices ``Theta = [[Ak, Bk], [Ck, Dk]]`` alone (the "basic LMI" of
-Gahinet & Apkarian 1994, eq. (3.1))::
+Gahinet & Apkarian 1994)::
 
     Psi + U' Theta V + V' Theta' U <= -s I,
 
@@ -30,9 +31,13 @@ the margin solve at ``(1 + backoff/2) gamma_opt``, the controller at
 ``(1 + backoff) gamma_opt``); the gap between the two levels is what lets the
 controller stay small.
 
-Numerics: the LMI is written in the closed-loop coordinates where ``P_cl = I``
-(a congruence with the Cholesky factor of ``P_cl``), so its entries are of the
-size of the closed-loop data rather than of ``||X||``.
+Numerics: the pair is first brought to the coordinates where ``X = Y =
+diag(sigma)`` (`synthesis.lmi.balance_coupling`), with the controller's
+coordinates chosen so that ``P_cl = [[S, N], [N, S]]`` (`balanced_lyapunov`,
+condition number about ``4 sigma_max^2``, the least any coordinates give); the
+LMI is then written where ``P_cl = I`` (a congruence with its Cholesky factor),
+so its entries are of the size of the closed-loop data rather than of ``||X||``.
+`closed_loop_lyapunov` is the same matrix in the pair's own coordinates.
 """
 
 from __future__ import annotations

@@ -190,3 +190,27 @@ def test_family_accuracy_takes_the_largest_class_median_and_worst():
     rows = [row("a", 1.001), row("a", 1.003), row("a", 1.010), row("b", 1.0, 1.0005), row("b", 1.002)]
     median, worst, gap = family_accuracy(rows)
     assert median == pytest.approx(1.003) and worst == pytest.approx(1.010) and gap == pytest.approx(1.0005)
+
+
+def test_min_norm_with_d22_certifies_and_the_loop_transformation_is_exact():
+    """D22 != 0: the smallest controller is found for the D22 = 0 plant and loop-transformed
+    (K = K0 (I + D22 K0)^-1): the closed loop of K on the D22 plant is that of K0 on the D22 = 0
+    plant (an exact identity). The transformation moves K's own poles: on this plant K has 2
+    unstable poles where the central one has none, so hinfsyn keeps the central one and says so."""
+    from experiments.benchmarks.synth_random import random_regular_plant
+    from synthesis.lmi import loop_transform_d22
+
+    P = random_regular_plant(6, 3, 3, 2, 2, seed=0)
+    D = P.D.copy()
+    D22 = np.array([[0.2, 0.0], [-0.1, 0.3]])
+    D[3:, 3:] = D22
+    P22 = control.ss(P.A, P.B, P.C, D)
+    res0 = hinfsyn(P, 2, 2, reconstruction="min_norm")
+    assert res0.reconstruction == "min_norm"
+    K0 = res0.K
+    K = control.ss(*loop_transform_d22(*(np.asarray(M, dtype=float) for M in (K0.A, K0.B, K0.C, K0.D)), D22))
+    assert verified_norm(P22, K, 2, 2) == pytest.approx(verified_norm(P, K0, 2, 2), rel=1e-8)
+    res = hinfsyn(P22, 2, 2, reconstruction="min_norm")
+    assert res.certificate.certified and res.gamma_opt == pytest.approx(res0.gamma_opt, rel=1e-6)
+    assert res.reconstruction == "central"
+    assert "the smallest controller has 2 unstable poles, the central one 0" in res.reconstruction_note
