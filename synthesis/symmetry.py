@@ -1013,7 +1013,8 @@ def hinfsyn_mirror(P, nmeas: int, ncon: int, *, gamma: float | None = None, back
                    tol: float = 1e-3, formulation: str = "auto", cap_factor: float = 1.0, scale: bool = True,
                    rank_tol: float = 1e-8, symmetry_tol: float = 1e-9, parallel: bool = False,
                    worker_timeout: float = 1800.0, plant=None, min_gamma: str = "auto",
-                   feedthrough: str = "auto", stable_controller: bool = False) -> MirrorDesign:
+                   feedthrough: str = "auto", stable_controller: bool = False,
+                   reconstruction: str = "central") -> MirrorDesign:
     """H-infinity synthesis of a mirror-symmetric plant by its two halves, certified on the full plant.
 
     The options are those of `synthesis.hinfsyn` with ``method="lmi"``; each
@@ -1028,9 +1029,11 @@ def hinfsyn_mirror(P, nmeas: int, ncon: int, *, gamma: float | None = None, back
         Generalized plant, mirror symmetric (see `split_mirror`).
     nmeas, ncon : int
         Its partition.
-    gamma, backoff, pole_region, time_limit, solver_options, tol, formulation, cap_factor, scale, rank_tol, min_gamma, feedthrough, stable_controller
+    gamma, backoff, pole_region, time_limit, solver_options, tol, formulation, cap_factor, scale, rank_tol, min_gamma, feedthrough, stable_controller, reconstruction
         As in `synthesis.hinfsyn` (the feedthrough retry and ``stable_controller``
-        act on each half: the assembled K is stable iff both halves' are).
+        act on each half: the assembled K is stable iff both halves' are;
+        ``reconstruction`` too, the result's is "min_norm" only if both halves'
+        are). Unlike `hinfsyn`, ``backoff`` stays 0.01 with "min_norm" unless given.
     symmetry_tol : float
         Tolerance of the symmetry test (`split_mirror`'s ``tol``).
     parallel : bool or {"thread", "process"}
@@ -1087,7 +1090,7 @@ def hinfsyn_mirror(P, nmeas: int, ncon: int, *, gamma: float | None = None, back
     lmi_options = dict(gamma=gamma, backoff=backoff, pole_region=pole_region, cap_factor=cap_factor,
                        formulation=formulation, scale=scale, solver_options=solver_options,
                        time_limit=time_limit, min_gamma=min_gamma, feedthrough=feedthrough,
-                       stable_controller=stable_controller)
+                       stable_controller=stable_controller, reconstruction=reconstruction)
     split = split_mirror(P, nmeas, ncon, tol=symmetry_tol, plant=plant)
     split_time = time.perf_counter() - t0
 
@@ -1145,7 +1148,11 @@ def _synthesize(P, nmeas, ncon, split, split_time, t0, lmi_options, gamma, tol, 
         compile_time=float(sum(s.build_time + s.compile_time for s in solves)),
         wall_time=time.perf_counter() - t0,
         iterations=int(sum(its)) if its and all(i is not None for i in its) else None,
-        solves=solves, conditioning=_conditioning(K, halves), options=types.MappingProxyType(options))
+        solves=solves, conditioning=_conditioning(K, halves), options=types.MappingProxyType(options),
+        reconstruction="min_norm" if halves and all(
+            h.design is not None and h.design.reconstruction == "min_norm" for h in halves) else "central",
+        reconstruction_note="; ".join(f"{h.half.name}: {h.design.reconstruction_note}" for h in halves
+                                      if h.design is not None and h.design.reconstruction_note))
     return MirrorDesign(result=result, split=split, symmetric=sym, antisymmetric=anti,
                         split_time=split_time, certify_time=certify_time)
 

@@ -386,3 +386,17 @@ def test_a_failing_half_is_named_and_the_worker_is_reaped(two_axle, mirror_desig
             hinfsyn_mirror(two_axle.P, two_axle.nmeas, two_axle.ncon, gamma=target, parallel=mode)
     import multiprocessing
     assert not multiprocessing.active_children()
+
+
+def test_mirror_min_norm_reaches_the_smaller_backoff_on_both_halves(two_axle, mirror_design):
+    """reconstruction="min_norm" acts on each half (synthesis.min_norm): at back-off 0.2 % the
+    assembled controller is certified on the full plant at the level the halves guarantee, within
+    0.2 % of the larger half's gamma_opt, and the result says both halves used it."""
+    res = hinfsyn_mirror(two_axle.P, two_axle.nmeas, two_axle.ncon, plant=two_axle.plant,
+                         reconstruction="min_norm", backoff=0.002).result
+    assert res.reconstruction == "min_norm" and res.reconstruction_note == ""
+    assert res.certificate.certified
+    assert res.certified_norm <= 1.002 * res.gamma_opt * (1 + 1e-6)
+    assert res.gamma_opt == pytest.approx(mirror_design.result.gamma_opt, rel=1e-4)
+    with pytest.raises(ValueError, match="reconstruction must be one of"):
+        hinfsyn_mirror(two_axle.P, two_axle.nmeas, two_axle.ncon, plant=two_axle.plant, reconstruction="x")
