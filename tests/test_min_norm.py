@@ -214,3 +214,16 @@ def test_min_norm_with_d22_certifies_and_the_loop_transformation_is_exact():
     assert res.certificate.certified and res.gamma_opt == pytest.approx(res0.gamma_opt, rel=1e-6)
     assert res.reconstruction == "central"
     assert "the smallest controller has 2 unstable poles, the central one 0" in res.reconstruction_note
+
+
+def test_weights_file_reconstruction_is_used_and_a_bad_one_names_the_field():
+    from synthesis.design import load_design, shipped_design, synthesize
+
+    spec = load_design(shipped_design("quarter_car"))
+    bad = spec.model_copy(update={"solver": {**dict(spec.solver), "reconstruction": "smallest"}})
+    with pytest.raises(ValueError, match=r"solver\.reconstruction: reconstruction must be one of"):
+        synthesize(bad)
+    good = spec.model_copy(update={"solver": {"reconstruction": "min_norm"}})
+    design = synthesize(good)
+    assert design.result.reconstruction == "min_norm"
+    assert design.result.gamma == pytest.approx((1 + MIN_NORM_BACKOFF) * design.result.gamma_opt, rel=1e-12)
