@@ -292,7 +292,8 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=None, pole_regi
     tol = _number(tol, "tol")
     if reconstruction not in RECONSTRUCTIONS:
         raise ValueError(f"reconstruction must be one of {RECONSTRUCTIONS}, got {reconstruction!r}")
-    if gamma is not None and backoff is not None:
+    # (0.01, the default before it depended on the reconstruction, is accepted as "not given")
+    if gamma is not None and backoff is not None and backoff != 0.01:
         raise ValueError(f"backoff={backoff!r} does not apply with a target gamma (the "
                          f"controller is designed at gamma={gamma!r} directly)")
     backoff_given = backoff
@@ -312,7 +313,8 @@ def hinfsyn(P, nmeas, ncon, *, method="lmi", gamma=None, backoff=None, pole_regi
                    stable_controller=stable_controller, reconstruction=reconstruction)
     data = partition_plant(P, nmeas, ncon)
     if method == "riccati":
-        given = dict(gamma=gamma, backoff=backoff_given, pole_region=pole_region,
+        given = dict(gamma=gamma, backoff=None if backoff_given == 0.01 else backoff_given,
+                     pole_region=pole_region,
                      time_limit=time_limit, solver_options=solver_options,
                      formulation=formulation, cap_factor=cap_factor, scale=scale,
                      min_gamma=min_gamma, feedthrough=feedthrough,

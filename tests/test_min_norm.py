@@ -227,3 +227,13 @@ def test_weights_file_reconstruction_is_used_and_a_bad_one_names_the_field():
     design = synthesize(good)
     assert design.result.reconstruction == "min_norm"
     assert design.result.gamma == pytest.approx((1 + MIN_NORM_BACKOFF) * design.result.gamma_opt, rel=1e-12)
+
+
+def test_backoff_0_01_with_a_target_gamma_is_still_accepted(d11_plant):
+    """backoff's default became None (it depends on the reconstruction); 0.01, the old default, still
+    counts as "not given" with a target gamma, as it did, and any other value is refused by name."""
+    P, ny, nu = d11_plant
+    level = 1.1 * hinfsyn(P, ny, nu).gamma
+    assert hinfsyn(P, ny, nu, gamma=level, backoff=0.01).gamma == level
+    with pytest.raises(ValueError, match="backoff=0.02 does not apply with a target gamma"):
+        hinfsyn(P, ny, nu, gamma=level, backoff=0.02)
