@@ -1180,13 +1180,14 @@ def loop_transform_d22(Ak, Bk, Ck, Dk, D22):
 
 
 def finish_controller(d0: PlantPartition, ds: PlantPartition, sc: Scaling, sol: LmiSolution,
-                      matrices=None):
+                      matrices=None, balance: bool = False):
     """The controller of an LMI solution in the plant's units, and its conditioning.
 
     Reconstructs K for the scaled plant with D22 = 0 (``d0``, the coordinates ``sol``
     is in; ``matrices``: its ``(Ak, Bk, Ck, Dk)`` found otherwise, e.g. by
     `synthesis.min_norm.min_norm_controller`), applies the D22 loop transformation of
-    the scaled plant ``ds`` and undoes the u / y scaling ``K = diag(su) K_s diag(sy)``.
+    the scaled plant ``ds`` and undoes the u / y scaling ``K = diag(su) K_s diag(sy)``;
+    ``balance``: then scales K's states diagonally (`synthesis.min_norm.balance_realization`).
 
     Returns
     -------
@@ -1204,6 +1205,10 @@ def finish_controller(d0: PlantPartition, ds: PlantPartition, sc: Scaling, sol: 
     Bk = Bk * sc.y[None, :]
     Ck = sc.u[:, None] * Ck
     Dk = sc.u[:, None] * Dk * sc.y[None, :]
+    if balance:
+        from .min_norm import balance_realization
+
+        Ak, Bk, Ck, Dk = balance_realization(Ak, Bk, Ck, Dk)
     for label, M in (("Ak", Ak), ("Bk", Bk), ("Ck", Ck), ("Dk", Dk)):
         if not np.all(np.isfinite(M)):
             raise NumericalError(f"controller reconstruction produced non-finite {label}")
@@ -1597,7 +1602,7 @@ def _solve_lmi(P, nmeas: int, ncon: int, *, gamma: float | None = None,
         # X - Y^-1 act as a static gain, which a strictly proper K can only mimic by a fast pole
         # (measured, 4-state regular plant of the random family at 0.2 %: ||K|| 3.7e3, fastest pole
         # 952x the plant's with Dk = 0; 47.7 and 2.0x with Dk free)
-        found, stats, min_norm_note = _min_norm_step(d0, ds, sc, sol, k_level, False, settings,
+        found, stats, min_norm_note = _min_norm_step(d0, ds, sc, sol, k_level, settings,
                                                      unstable_poles(K))
         solves += stats
         if found is not None:
@@ -1653,17 +1658,17 @@ def _min_norm_applies(reconstruction: str, gamma, backoff: float, region) -> str
 
 
 def _min_norm_step(d0: PlantPartition, ds: PlantPartition, sc: Scaling, sol: LmiSolution,
-                   level: float, dk_zero: bool, settings: dict, central_unstable: int):
-    """``(found, stats, note)``: the smallest controller at ``level`` for the pair of ``sol``
-    (`synthesis.min_norm`) as ``found = (K, cond)``, or ``found = None`` and the reason; ``stats``
+                   level: float, settings: dict, central_unstable: int):
+    """``(found, stats, note)``: the smallest controller (Dk free) at ``level`` for the pair of
+    ``sol`` (`synthesis.min_norm`) as ``found = (K, cond)``, or ``found = None`` and the reason; ``stats``
     lists the solves. A controller with more unstable poles than the central one (which
     `solve_lmi` may already have re-solved for) is tried again with ``Ak + Ak' <= 0``."""
-    from .min_norm import balance_realization, min_norm_controller
+    from .min_norm import min_norm_controller
 
     def attempt(stable: bool):
         try:
-            matrices, stats = min_norm_controller(d0, sol.X, sol.Y, level, dk_zero=dk_zero,
-                                                  stable=stable, settings=settings)
+            matrices, stats = min_norm_controller(d0, sol.X, sol.Y, level, stable=stable,
+                                                  settings=settings)
         except SolverTimeLimitError:
             raise
         except (InfeasibleError, NumericalError) as exc:
@@ -1671,11 +1676,7 @@ def _min_norm_step(d0: PlantPartition, ds: PlantPartition, sc: Scaling, sol: Lmi
         if not _controller_meets_level(d0, matrices, level):
             return None, stats, f"the smallest controller's loop is unstable or above gamma={level:.6g}"
         try:
-            K, _ = finish_controller(d0, ds, sc, sol, matrices)
-            # the realization in plant units, diagonally balanced (see balance_realization)
-            K, cond = finish_controller(d0, ds.replace(D22=np.zeros_like(ds.D22)), Scaling(
-                np.ones(d0.n), np.ones(d0.nu), np.ones(d0.ny)), sol, balance_realization(
-                *(np.asarray(M, dtype=float) for M in (K.A, K.B, K.C, K.D))))
+            K, cond = finish_controller(d0, ds, sc, sol, matrices, balance=True)
         except NumericalError as exc:
             return None, stats, str(exc)
         if unstable_poles(K) > central_unstable:

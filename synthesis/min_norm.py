@@ -34,7 +34,7 @@ controller stay small.
 Numerics: the pair is first brought to the coordinates where ``X = Y =
 diag(sigma)`` (`synthesis.lmi.balance_coupling`), with the controller's
 coordinates chosen so that ``P_cl = [[S, N], [N, S]]`` (`balanced_lyapunov`,
-condition number about ``4 sigma_max^2``, the least any coordinates give); the
+condition number about ``4 sigma_max^2``, within 4x of the least any coordinates give); the
 LMI is then written where ``P_cl = I`` (a congruence with its Cholesky factor),
 so its entries are of the size of the closed-loop data rather than of ``||X||``.
 `closed_loop_lyapunov` is the same matrix in the pair's own coordinates.
@@ -103,7 +103,8 @@ def balanced_lyapunov(sigma: np.ndarray) -> np.ndarray:
     ``[[S, N], [N, S]]`` with ``S = diag(sigma)``, ``N = diag(sqrt(sigma^2 - 1))`` (Schur
     complement ``S - N S^-1 N = S^-1 = Y^-1``): the controller's coordinates scaled so that
     each 2x2 block ``[[s, sqrt(s^2 - 1)], [sqrt(s^2 - 1), s]]`` has eigenvalues ``s +-
-    sqrt(s^2 - 1)``, condition number about ``4 s^2``; with the corner I of
+    sqrt(s^2 - 1)``, condition number about ``4 s^2`` (no coordinates give less than ``s^2``,
+    see `min_norm_controller`); with the corner I of
     `closed_loop_lyapunov` it is about ``s^3`` (measured, a 4-state unstable plant of the
     random family, sigma_max 6.0e3: 2.1e11, and Clarabel failed on the LMI).
 
@@ -205,9 +206,8 @@ def min_norm_controller(d: PlantPartition, X: np.ndarray, Y: np.ndarray, level: 
 
     settings = {**MIN_NORM_SETTINGS, **({} if settings is None else settings)}
     n, nu, ny = d.n, d.nu, d.ny
-    # In the coordinates where X = Y = diag(sigma), cond(P_cl) is about sigma_max^2 =
-    # lambda_max(XY), its least over all coordinates (P_cl's corner blocks are X and, of its
-    # inverse, Y). Measured, 6-state regular plant of the random family at 1.001 gamma_opt:
+    # Any coordinates give cond(P_cl) >= ||X|| ||Y|| >= lambda_max(XY) = sigma_max^2 (P_cl's
+    # corner is X, its inverse's Y); where X = Y = diag(sigma) balanced_lyapunov is within 4x of it. Measured, 6-state regular plant of the random family at 1.001 gamma_opt:
     # cond(P_cl) 3.6e12 in the scaled coordinates and Clarabel stalled ("InsufficientProgress").
     # K is a map y -> u, so the plant's coordinates do not enter it.
     T, T_inv, sigma = balance_coupling(X, Y)

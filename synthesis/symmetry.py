@@ -1087,6 +1087,10 @@ def hinfsyn_mirror(P, nmeas: int, ncon: int, *, gamma: float | None = None, back
     if isinstance(worker_timeout, bool) or not isinstance(worker_timeout, (int, float)) or not (
             math.isfinite(worker_timeout) and worker_timeout > 0):
         raise ValueError(f"worker_timeout must be a finite number of seconds > 0, got {worker_timeout!r}")
+    from .lmi import RECONSTRUCTIONS
+
+    if reconstruction not in RECONSTRUCTIONS:   # named here, not in a half's worker
+        raise ValueError(f"reconstruction must be one of {RECONSTRUCTIONS}, got {reconstruction!r}")
     lmi_options = dict(gamma=gamma, backoff=backoff, pole_region=pole_region, cap_factor=cap_factor,
                        formulation=formulation, scale=scale, solver_options=solver_options,
                        time_limit=time_limit, min_gamma=min_gamma, feedthrough=feedthrough,

@@ -107,6 +107,11 @@ def test_min_norm_controller_meets_the_level_with_a_small_k(d11_plant):
     fastest = np.abs(np.linalg.eigvals(Ak)).max()
     assert fastest < 0.2 * np.abs(np.linalg.eigvals(central.A)).max()
     assert balanced_norm(K) < 0.5 * balanced_norm(central)
+    # a strictly proper one exists too (the central K of a Dk = 0 pair is one), at a larger norm
+    (Ak0, Bk0, Ck0, Dk0), _ = min_norm_controller(d, sol.X, sol.Y, 1.002 * opt.gamma, dk_zero=True)
+    assert np.all(Dk0 == 0.0)
+    assert verified_norm(Pd, control.ss(Ak0, Bk0, Ck0, Dk0), ny, nu) <= 1.002 * opt.gamma * (1 + 1e-6)
+    assert np.linalg.norm(np.block([[Ak0, Bk0], [Ck0, Dk0]])) >= np.linalg.norm(np.block([[Ak, Bk], [Ck, Dk]])) * (1 - 1e-3)
 
 
 def test_hinfsyn_min_norm_against_the_central_controller_at_1_percent(d11_plant):
@@ -177,6 +182,13 @@ def test_bench_synth_random_reconstruction_is_passed_through_and_judged(capsys, 
     assert "--reconstruction applies only to `bench synth --random`" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["bench", "synth", "--random", "--reconstruction", "smallest"])
+
+
+def test_bench_family_refuses_a_bad_reconstruction_before_solving():
+    from experiments.benchmarks.synth_family import bench_family
+
+    with pytest.raises(ValueError, match="reconstruction must be one of"):
+        bench_family(sizes=(2,), classes=("regular",), reconstruction="smallest")
 
 
 def test_family_accuracy_takes_the_largest_class_median_and_worst():

@@ -178,9 +178,15 @@ class FamilyRow:
 def bench_family(sizes=DEFAULT_SIZES, seed: int = 0, classes=CLASSES, **hinfsyn_options) -> list[FamilyRow]:
     """Solve every plant of the family both ways (see the module docstring). ``hinfsyn_options``
     go to every `synthesis.hinfsyn` call (``backoff`` is checked first: a bad value would
-    otherwise show up as a ValueError recorded on every plant)."""
+    otherwise show up as a ValueError recorded on every plant; ``reconstruction`` too)."""
     if "backoff" in hinfsyn_options:
         hinfsyn_options = {**hinfsyn_options, "backoff": require_nonnegative("backoff", hinfsyn_options["backoff"])}
+    if "reconstruction" in hinfsyn_options:
+        from synthesis.lmi import RECONSTRUCTIONS
+
+        if hinfsyn_options["reconstruction"] not in RECONSTRUCTIONS:
+            raise ValueError(f"reconstruction must be one of {RECONSTRUCTIONS}, "
+                             f"got {hinfsyn_options['reconstruction']!r}")
     rows = []
     for kind, n, ny, nu, P in family(sizes, seed, classes):
         errors = []
